@@ -1,11 +1,14 @@
-# results_schema: the HDF5 results layout (schema "roverlab.results" v1), its writer and reader.
-# Every writer of results goes through this target (DESIGN.md). HDF5 is linked PUBLIC because
-# hdf5_handle.hpp (included by results_file.hpp for Hdf5Error) includes <hdf5.h>.
+# results_schema: the HDF5 results layout (schema "roverlab.results" v3), its writer and reader.
+# Every writer of results goes through this target (docs/architecture.md). HDF5 is linked PUBLIC
+# because hdf5_handle.hpp (included by results_file.hpp for Hdf5Error) includes <hdf5.h>; zlib
+# (CRC-32 of the integrity block) is private.
+find_package(ZLIB REQUIRED)
 add_library(roverlab_results
   hdf5_handle.cpp
+  integrity.cpp
   results_file.cpp
   csv_summary.cpp
   merge.cpp
   journal.cpp)
 target_include_directories(roverlab_results PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(roverlab_results PUBLIC roverlab_hdf5)
+target_link_libraries(roverlab_results PUBLIC roverlab_hdf5 PRIVATE ZLIB::ZLIB)

@@ -17,12 +17,28 @@ bool same_columns(const std::vector<ColumnInfo>& a, const std::vector<ColumnInfo
   return true;
 }
 
+// The merged file is sealed: it vouches for its bytes, so its shards must have been checked.
+void require_verified(Integrity integrity, const std::string& shard) {
+  if (integrity == Integrity::verified) return;
+  const std::string why =
+      integrity == Integrity::unsealed
+          ? "its writer did not close it (the run crashed, or it is a copy of a file being "
+            "written), so it may be incomplete"
+          : "it was written by a roverlab older than results schema version " +
+                std::to_string(kFirstSealedSchemaVersion) + ", before files carried one";
+  throw MergeError(shard + " has no integrity block to check (" + why +
+                   "); merge joins only verified shards: run the shard again with this roverlab");
+}
+
 }  // namespace
 
 MergeSummary merge_results(const std::filesystem::path& output,
                            const std::vector<std::string>& shards) {
   if (shards.empty()) throw MergeError("no shard files given");
   std::vector<ResultsFile> files;
+  // Every shard's raw bytes first (CorruptResultsError for a damaged one), before HDF5 reads
+  // any of them.
+  for (const std::string& shard : shards) require_verified(check_results_file(shard), shard);
   for (const std::string& shard : shards) files.push_back(read_results(shard));
   const ResultsHeader& header = files.front().header;
   for (std::size_t f = 1; f < files.size(); ++f) {

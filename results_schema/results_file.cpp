@@ -1,10 +1,13 @@
-// Writer and reader of the results file, schema "roverlab.results" version 2 (the reader also
-// takes version 1, which has no /series). The layout is documented in README.md next to this
-// file; keep the two in step and bump kSchemaVersion on any change.
+// Writer and reader of the results file, schema "roverlab.results" version 3 (the reader also
+// takes version 2, which has no integrity block, and version 1, which has no /series either).
+// The layout is documented in README.md next to this file; keep the two in step and bump
+// kSchemaVersion on any change.
 #include "results_schema/results_file.hpp"
 
 #include <set>
 #include <stdexcept>
+
+#include "results_schema/integrity.hpp"
 #include <utility>
 
 namespace roverlab::results {
@@ -540,8 +543,9 @@ struct ResultsWriter::State {
 
   // Writes the pending rows to every dataset, then clears them.
   void write_pending();
-  // Closes every dataset and the file, in that order; throws if H5Fclose fails.
-  void close_file();
+  // Closes every dataset and the file, in that order, then (if `seal`) writes the integrity
+  // block; throws if H5Fclose or sealing fails.
+  void close_file(bool seal);
   // Releases every HDF5 handle, ignoring failures.
   void release_handles() noexcept;
 };
@@ -627,7 +631,7 @@ void ResultsWriter::State::write_pending() {
   write_failed = false;
 }
 
-void ResultsWriter::State::close_file() {
+void ResultsWriter::State::close_file(bool seal) {
   case_id.reset();
   status.reset();
   message.reset();
@@ -642,11 +646,12 @@ void ResultsWriter::State::close_file() {
   series_channels.clear();
   string_type.reset();
   file.close(path_text);
+  if (seal) seal_results_file(path_text);
 }
 
 void ResultsWriter::State::release_handles() noexcept {
   try {
-    close_file();
+    close_file(/*seal=*/false);
   } catch (...) {
     // H5Fclose failed; Handle::close has released the identifier regardless.
   }
@@ -686,9 +691,13 @@ ResultsWriter ResultsWriter::create(const std::filesystem::path& path,
   s.header = header;
   const std::string& file_name = s.path_text;
 
-  // File, shared types and property lists.
+  // File (with room for the integrity block in front), shared types and property lists.
+  Handle file_creation = adopt_or_throw(HandleKind::property_list, H5Pcreate(H5P_FILE_CREATE),
+                                        "H5Pcreate", file_name);
+  throw_if_failed(H5Pset_userblock(file_creation.id(), kIntegrityBlockBytes), "H5Pset_userblock",
+                  file_name);
   s.file = adopt_or_throw(HandleKind::file,
-                          H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
+                          H5Fcreate(path.c_str(), H5F_ACC_TRUNC, file_creation.id(), H5P_DEFAULT),
                           "H5Fcreate", file_name);
   s.string_type = make_utf8_string_type();
   const hid_t text = s.string_type.id();
@@ -843,7 +852,8 @@ void ResultsWriter::finish(const Provenance* provenance) {
                             where);
       write_double_attribute(group.id(), "total_wall_time_s", provenance->total_wall_time_s, where);
     }
-    s.close_file();
+    // A file whose block write failed may be inconsistent: it stays unsealed.
+    s.close_file(/*seal=*/!s.write_failed);
   } catch (...) {
     s.release_handles();
     throw;
@@ -868,6 +878,8 @@ ResultsFile read_results(const std::filesystem::path& path) {
   if (std::filesystem::is_directory(path, filesystem_error)) {
     throw Hdf5Error("read_results", file_name, "the path is a directory, not a results file");
   }
+  // The raw bytes next, before HDF5 reads any of them: HDF5 can crash on a damaged file.
+  const Integrity integrity = check_results_file(path);
   const htri_t is_hdf5 = H5Fis_hdf5(path.c_str());
   if (is_hdf5 < 0) throw Hdf5Error("H5Fis_hdf5", file_name, "the file cannot be read");
   if (is_hdf5 == 0) throw Hdf5Error("read_results", file_name, "not an HDF5 file");
@@ -878,6 +890,7 @@ ResultsFile read_results(const std::filesystem::path& path) {
 
   // Schema identity first: nothing else is meaningful in a foreign file.
   ResultsFile result;
+  result.integrity = integrity;
   const std::string root_where = location(file_name, "/");
   Handle root = adopt_or_throw(HandleKind::group, H5Gopen2(file.id(), "/", H5P_DEFAULT), "H5Gopen2",
                                root_where);
@@ -899,6 +912,12 @@ ResultsFile read_results(const std::filesystem::path& path) {
                         " is not supported; this reader supports versions " +
                         std::to_string(kOldestReadableSchemaVersion) + " to " +
                         std::to_string(kSchemaVersion));
+  }
+  if (result.schema_version >= kFirstSealedSchemaVersion && integrity == Integrity::unverified) {
+    throw CorruptResultsError(file_name, "schema_version " +
+                                             std::to_string(result.schema_version) +
+                                             " but no integrity block in front of the HDF5 data "
+                                             "(was it rewritten by another tool?)");
   }
   ResultsHeader& header = result.header;
   header.study_type = read_string_attribute(root.id(), "study_type", root_where);
@@ -967,7 +986,7 @@ ResultsFile read_results(const std::filesystem::path& path) {
   std::vector<std::int64_t> series_counts;
   std::vector<double> series_time;
   std::vector<std::vector<double>> series_values;
-  if (result.schema_version >= 2) {
+  if (result.schema_version >= kFirstSeriesSchemaVersion) {
     const std::string where = location(file_name, "/series");
     Handle series = open_group(root.id(), kSeriesGroup, where);
     const std::vector<std::string> names =

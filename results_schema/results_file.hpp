@@ -1,10 +1,11 @@
-// The results file of a study: schema "roverlab.results", version 2 (layout in README.md).
+// The results file of a study: schema "roverlab.results", version 3 (layout in README.md).
 //
 // One HDF5 file per run holds the input verbatim, the fully resolved study, one row per case
 // (parameters, labels, metrics, status, resolved case JSON), the optional per-case time series
 // under /series (one contiguous ragged array per channel, CF conventions), the failed cases
 // again under /failures, and provenance (versions, host, times) kept apart under /provenance so
-// that determinism checks can compare everything else. ResultsWriter is the only writer of the
+// that determinism checks can compare everything else. An integrity block in front of the HDF5
+// data (integrity.hpp) lets readers refuse a damaged file before HDF5 sees it. ResultsWriter is the only writer of the
 // layout; read_results() is the reference reader used by tests and tools.
 //
 // HDF5 (Debian's build) is not thread-safe: use a writer, and call read_results(), from one
@@ -21,14 +22,20 @@
 #include <vector>
 
 #include "results_schema/hdf5_handle.hpp"  // Hdf5Error, thrown by everything below
+#include "results_schema/integrity.hpp"    // Integrity, CorruptResultsError
 
 namespace roverlab::results {
 
 /// Value of the root attribute `schema_name`.
 inline constexpr std::string_view kSchemaName = "roverlab.results";
 /// Value of the root attribute `schema_version` the writer writes; bump it on any layout change.
-/// Version 2 added /series (version 1 files have none).
-inline constexpr std::int32_t kSchemaVersion = 2;
+/// Version 2 added /series (version 1 files have none); version 3 the integrity block
+/// (integrity.hpp) in front of the HDF5 data.
+inline constexpr std::int32_t kSchemaVersion = 3;
+/// First schema_version with /series.
+inline constexpr std::int32_t kFirstSeriesSchemaVersion = 2;
+/// First schema_version whose files carry an integrity block (a sealed or unsealed user block).
+inline constexpr std::int32_t kFirstSealedSchemaVersion = 3;
 /// Oldest schema_version read_results accepts (a version 1 file reads with empty series).
 inline constexpr std::int32_t kOldestReadableSchemaVersion = 1;
 
@@ -212,9 +219,14 @@ struct ResultsFile {
   int schema_version = 0;
   /// Root attribute schema_name (always kSchemaName for a file read successfully).
   std::string schema_name;
+  /// What the integrity check found: verified for every file a version 3 writer closed;
+  /// unsealed for one it did not close; unverified for schema versions 1 and 2.
+  Integrity integrity = Integrity::unverified;
 };
 
-/// Reads a whole results file (schema_version 1 or 2). Throws Hdf5Error naming the file and the
+/// Reads a whole results file (schema_version 1 to 3). Checks the file's integrity block on the
+/// raw bytes first (check_results_file) and throws CorruptResultsError naming the file if it
+/// does not match, before HDF5 reads anything. Throws Hdf5Error naming the file and the
 /// reason when it does not exist, is not HDF5, has a schema_name other than "roverlab.results"
 /// or an unsupported schema_version, or does not follow the layout (missing dataset, columns of
 /// unequal length, unknown status code, series counts that do not add up to the series

@@ -275,6 +275,41 @@ TEST(ShardAndMerge, MergedShardsEqualASingleRun) {
   EXPECT_NE(err2.str().find("more than one shard"), std::string::npos) << err2.str();
 }
 
+TEST(ShardAndMerge, CorruptShardIsExit3NamingItAndNothingIsMerged) {
+  char pattern[] = "/tmp/roverlab_corrupt_merge_XXXXXX";
+  ASSERT_NE(mkdtemp(pattern), nullptr);
+  const fs::path dir = pattern;
+  std::vector<std::string> shards;
+  for (int k = 1; k <= 2; ++k) {
+    shards.push_back((dir / ("shard_" + std::to_string(k) + ".h5")).string());
+    RunArguments args;
+    args.output_h5 = shards.back();
+    args.quiet = true;
+    args.shard_index = k;
+    args.shard_count = 2;
+    std::ostringstream out, err;
+    ASSERT_EQ(run_command(args, out, err), kExitOk) << err.str();
+  }
+  // One byte in the middle of the second shard's HDF5 data.
+  {
+    std::fstream file(shards[1], std::ios::in | std::ios::out | std::ios::binary);
+    file.seekg(0, std::ios::end);
+    const std::streamoff middle = file.tellg() / 2;
+    file.seekg(middle);
+    const char byte = static_cast<char>(file.get());
+    file.seekp(middle);
+    file.put(static_cast<char>(byte ^ 0x5a));
+    ASSERT_TRUE(file.good());
+  }
+  const fs::path merged = dir / "merged.h5";
+  std::ostringstream out, err;
+  EXPECT_EQ(merge_command(merged.string(), shards, out, err), kExitInternal);
+  EXPECT_NE(err.str().find(shards[1]), std::string::npos) << err.str();
+  EXPECT_NE(err.str().find("corrupt"), std::string::npos) << err.str();
+  EXPECT_FALSE(fs::exists(merged));
+  fs::remove_all(dir);
+}
+
 TEST(ShardAndMerge, ShardArgumentIsValidated) {
   int k = 0, n = 0;
   EXPECT_TRUE(parse_shard("2/5", k, n));

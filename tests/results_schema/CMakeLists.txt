@@ -1,4 +1,7 @@
 # Tests of results_schema: round trips, layout as seen by the raw HDF5 C API, error reporting;
-# the case journal (series, offsets, version 1 journals, a full disk).
-roverlab_add_test(results_schema_test SOURCES results_file_test.cpp journal_test.cpp
-  LIBS roverlab_results)
+# the integrity block (format cross-checked with zlib's CRC-32, single-byte fuzzing); the case
+# journal (series, offsets, version 1 journals, a full disk).
+find_package(ZLIB REQUIRED)
+roverlab_add_test(results_schema_test SOURCES results_file_test.cpp integrity_test.cpp
+  journal_test.cpp
+  LIBS roverlab_results ZLIB::ZLIB)

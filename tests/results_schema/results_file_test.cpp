@@ -1,4 +1,4 @@
-// Tests of the results file (schema "roverlab.results" v2): exact round trips through
+// Tests of the results file (schema "roverlab.results" v3): exact round trips through
 // ResultsWriter and read_results (series included: cases with samples, without, failed), the
 // layout as the raw HDF5 C API sees it (units and descriptions are attributes, column order
 // survives, numeric columns and series are chunked and compressed, series are ragged arrays
@@ -226,13 +226,17 @@ std::vector<std::int64_t> raw_int64_dataset(const fs::path& file, const char* da
   return values;
 }
 
-// Replaces a root attribute with a new value (used to fake foreign or future files).
+// Replaces a root attribute with a new value (used to fake foreign or future files), then seals
+// the file anew (an edit in place makes the old integrity block fail).
 template <class WriteNew>
 void replace_root_attribute(const fs::path& file, const char* name, WriteNew write_new) {
-  RawId file_id{H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose};
-  RawId root{H5Gopen2(file_id.id, "/", H5P_DEFAULT), H5Gclose};
-  ASSERT_GE(H5Adelete(root.id, name), 0);
-  write_new(root.id);
+  {
+    RawId file_id{H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose};
+    RawId root{H5Gopen2(file_id.id, "/", H5P_DEFAULT), H5Gclose};
+    ASSERT_GE(H5Adelete(root.id, name), 0);
+    write_new(root.id);
+  }
+  seal_results_file(file);
 }
 
 // --- fixture ------------------------------------------------------------------------------
@@ -273,7 +277,8 @@ TEST_F(ResultsFileTest, RoundTripPreservesEveryField) {
 
   const ResultsFile file = read_results(path);
   EXPECT_EQ(file.schema_name, "roverlab.results");
-  EXPECT_EQ(file.schema_version, 2);
+  EXPECT_EQ(file.schema_version, kSchemaVersion);
+  EXPECT_EQ(file.integrity, Integrity::verified);
   expect_same_header(sample_header(), file.header);
   expect_same_cases(sample_cases(), file.cases);
   ASSERT_TRUE(file.provenance.has_value());
@@ -339,7 +344,7 @@ TEST_F(ResultsFileTest, RootAttributesIdentifyTheSchema) {
   EXPECT_EQ(H5Tget_size(type.id), 4U);
   std::int32_t value = 0;
   ASSERT_GE(H5Aread(version.id, H5T_NATIVE_INT32, &value), 0);
-  EXPECT_EQ(value, 2);
+  EXPECT_EQ(value, 3);
 }
 
 TEST_F(ResultsFileTest, FailuresGroupListsOnlyFailedCases) {
@@ -396,7 +401,7 @@ TEST_F(ResultsFileTest, ReadingAnotherSchemaNameFailsNamingIt) {
 }
 
 TEST_F(ResultsFileTest, ReadingAnUnsupportedSchemaVersionFails) {
-  for (const std::int32_t version : {3, 0}) {
+  for (const std::int32_t version : {kSchemaVersion + 1, 0}) {
     SCOPED_TRACE(version);
     const fs::path path = output("version_" + std::to_string(version) + ".h5");
     write_file(path, sample_header(), sample_cases(), sample_provenance());
@@ -411,7 +416,9 @@ TEST_F(ResultsFileTest, ReadingAnUnsupportedSchemaVersionFails) {
       EXPECT_NE(message.find("schema_version " + std::to_string(version) + " is not supported"),
                 std::string::npos)
           << message;
-      EXPECT_NE(message.find("versions 1 to 2"), std::string::npos) << message;
+      EXPECT_NE(message.find("versions 1 to " + std::to_string(kSchemaVersion)),
+                std::string::npos)
+          << message;
     }
   }
 }
@@ -540,6 +547,7 @@ TEST_F(ResultsFileTest, FlushedButNotClosedFileIsReadable) {
   expect_same_header(sample_header(), crashed.header);
   expect_same_cases({cases[0], cases[1]}, crashed.cases);
   EXPECT_FALSE(crashed.provenance.has_value());
+  EXPECT_EQ(crashed.integrity, Integrity::unsealed);  // sealed only when the writer closes
 
   // The writer carries on after the flush.
   writer.append(cases[2]);
@@ -547,6 +555,7 @@ TEST_F(ResultsFileTest, FlushedButNotClosedFileIsReadable) {
   const ResultsFile finished = read_results(path);
   expect_same_cases(cases, finished.cases);
   EXPECT_TRUE(finished.provenance.has_value());
+  EXPECT_EQ(finished.integrity, Integrity::verified);
 }
 
 TEST_F(ResultsFileTest, DestructorClosesWithoutProvenance) {
@@ -558,6 +567,7 @@ TEST_F(ResultsFileTest, DestructorClosesWithoutProvenance) {
   const ResultsFile file = read_results(path);
   expect_same_cases(sample_cases(), file.cases);
   EXPECT_FALSE(file.provenance.has_value());
+  EXPECT_EQ(file.integrity, Integrity::verified);  // complete, sealed, without provenance
 }
 
 TEST_F(ResultsFileTest, CloseIsIdempotentAndUseAfterCloseThrows) {
@@ -875,6 +885,7 @@ TEST_F(ResultsFileTest, CountsThatDoNotAddUpToTheSamplesAreRejected) {
                        inflated.data()),
               0);
   }
+  seal_results_file(path);  // the layout check is under test, not the integrity check
   try {
     read_results(path);
     FAIL() << "read_results accepted counts adding up to more than the samples";
@@ -892,6 +903,7 @@ TEST_F(ResultsFileTest, Version1FileStillReads) {
       fs::path(ROVERLAB_SOURCE_DIR) / "tests/data/results/v1_default_study.h5";
   const ResultsFile file = read_results(path);
   EXPECT_EQ(file.schema_version, 1);
+  EXPECT_EQ(file.integrity, Integrity::unverified);  // written before files were sealed
   EXPECT_EQ(file.header.study_type, "single_wheel");
   EXPECT_TRUE(file.header.series_columns.empty());
   ASSERT_EQ(file.cases.size(), 7U);
@@ -913,6 +925,7 @@ TEST_F(ResultsFileTest, Version1FileStillReads) {
     RawId file_id{H5Fopen(downgraded.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose};
     ASSERT_GE(H5Ldelete(file_id.id, "/series", H5P_DEFAULT), 0);
   }
+  seal_results_file(downgraded);
   replace_root_attribute(downgraded, "schema_version",
                          [](hid_t root) { write_int32_attribute(root, "schema_version", 1, "test"); });
   const ResultsFile old = read_results(downgraded);
