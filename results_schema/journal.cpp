@@ -1,12 +1,14 @@
 // Case journal (see journal.hpp). Line format:
-//   header:  "roverlab-journal <version> <fingerprint>"
+//   header:  "roverlab-journal <version> <fingerprint>", version 3: followed by " <checksum>"
 //   record, version 2:
 //     "C <id> <status code> <wall time> <metric count> <metric>...
 //        <sample count> <channel count> <time>... <channel 0 sample>... <channel 1 sample>...
 //        <message as JSON>"
 //   (sample count and channel count are "0 0" for a case without series);
-//   record, version 1: the same without the series fields.
-// with every double in hexadecimal floating point (exact round trip, NaN written as "nan").
+//   record, version 3: the version 2 record followed by " <checksum>";
+//   record, version 1: the version 2 record without the series fields;
+// with every double in hexadecimal floating point (exact round trip, NaN written as "nan") and
+// <checksum> the FNV-1a 64 hash of everything before its space, as 16 lowercase hex digits.
 #include "results_schema/journal.hpp"
 
 #include <algorithm>
@@ -15,10 +17,13 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string_view>
 
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace roverlab::results {
@@ -26,6 +31,56 @@ namespace {
 
 constexpr const char* kJournalMagic = "roverlab-journal";
 constexpr int kOldestJournalVersion = 1;
+// First version whose lines end in a checksum.
+constexpr int kFirstChecksummedJournalVersion = 3;
+// Hex digits of a line checksum (64 bits).
+constexpr std::size_t kChecksumDigits = 16;
+// Bytes read at a time while looking for the end of the last complete line.
+constexpr std::size_t kTailReadBytes = 65536;
+
+// FNV-1a 64 (Fowler, Noll, Vo): changing any one byte always changes the hash (each step is a
+// bijection of the state), other random damage goes unnoticed with probability 2^-64.
+std::uint64_t fnv1a64(std::string_view text) {
+  std::uint64_t hash = 1469598103934665603ULL;  // FNV-1a 64 offset basis
+  for (const unsigned char c : text) {
+    hash ^= c;
+    hash *= 1099511628211ULL;  // FNV-1a 64 prime
+  }
+  return hash;
+}
+
+std::string hex64(std::uint64_t value) {
+  char buffer[kChecksumDigits + 1];
+  std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(value));
+  return buffer;
+}
+
+// Appends " <checksum of line>" to a line of a checksummed journal.
+void append_checksum(std::string& line) {
+  const std::string checksum = hex64(fnv1a64(line));
+  line += ' ';
+  line += checksum;
+}
+
+// The payload of a checksummed line (what precedes " <checksum>"), or nullopt if the line does
+// not end in the checksum of what precedes it.
+std::optional<std::string_view> checked_payload(std::string_view line) {
+  if (line.size() < kChecksumDigits + 1) return std::nullopt;
+  const std::size_t space = line.size() - kChecksumDigits - 1;
+  if (line[space] != ' ') return std::nullopt;
+  const std::string_view payload = line.substr(0, space);
+  if (line.substr(space + 1) != hex64(fnv1a64(payload))) return std::nullopt;
+  return payload;
+}
+
+// A damaged line of a checksummed journal: names the file, the line and the way out.
+[[noreturn]] void throw_corrupt_line(const std::filesystem::path& path, std::uint64_t line_number,
+                                     std::string_view what) {
+  throw JournalCorruptError(path, line_number,
+                            "the case journal " + path.string() + " is corrupt at line " +
+                                std::to_string(line_number) + ": " + std::string(what) +
+                                "; delete the journal to start over (its cases will run again)");
+}
 
 // Appends " <value>" in hexadecimal floating point (NaN as "nan") without temporaries: a
 // series line holds thousands of values.
@@ -200,7 +255,8 @@ bool parse_record(std::string_view line, int version, JournalSeries series,
   return unquote(cursor.rest(), record.message);
 }
 
-// The header line: version and fingerprint; throws naming the path if it is not a journal.
+// The header line: version and fingerprint; throws naming the path if it is not a journal, and
+// JournalCorruptError for a checksummed header that does not match its checksum.
 int parse_header(const std::string& line, const std::filesystem::path& path,
                  std::string& fingerprint) {
   std::istringstream header(line);
@@ -216,21 +272,75 @@ int parse_header(const std::string& line, const std::filesystem::path& path,
                              std::to_string(kOldestJournalVersion) + " to " +
                              std::to_string(kJournalVersion));
   }
+  if (version >= kFirstChecksummedJournalVersion) {
+    const std::optional<std::string_view> payload = checked_payload(line);
+    if (!payload || *payload != std::string(kJournalMagic) + " " + std::to_string(version) + " " +
+                                    fingerprint) {
+      throw_corrupt_line(path, 1, "the header line does not match its checksum");
+    }
+  }
   return version;
+}
+
+// The record in a complete line `line_number` of a journal of `version`. Checksummed journals:
+// a line that does not match its checksum, or does not parse, is corrupt (JournalCorruptError);
+// older ones: false for such a line (skipped, as those versions always were).
+bool read_record_line(std::string_view line, int version, JournalSeries series,
+                      const std::filesystem::path& path, std::uint64_t line_number,
+                      JournalRecord& record) {
+  if (version < kFirstChecksummedJournalVersion) {
+    return parse_record(line, version, series, record);
+  }
+  const std::optional<std::string_view> payload = checked_payload(line);
+  if (!payload) {
+    throw_corrupt_line(path, line_number,
+                       "the line does not match its checksum (it was edited or damaged)");
+  }
+  if (!parse_record(*payload, version, series, record)) {
+    throw_corrupt_line(path, line_number, "the line matches its checksum but is not a record");
+  }
+  return true;
+}
+
+// Truncates `path` after its last '\n' if bytes follow it (the line a kill interrupted);
+// false (errno set) on an I/O failure. A file without any '\n' is left alone.
+bool drop_torn_last_line(const std::filesystem::path& path) {
+  const int fd = ::open(path.c_str(), O_RDWR | O_CLOEXEC);
+  if (fd < 0) return false;
+  struct stat status {};
+  bool ok = ::fstat(fd, &status) == 0;
+  auto end = static_cast<std::uint64_t>(ok ? status.st_size : 0);
+  std::vector<char> buffer(kTailReadBytes);
+  std::uint64_t scanned_to = end;  // bytes [scanned_to, end) hold no '\n'
+  while (ok && scanned_to > 0) {
+    const std::uint64_t begin = scanned_to - std::min<std::uint64_t>(scanned_to, buffer.size());
+    const auto size = static_cast<std::size_t>(scanned_to - begin);
+    if (::pread(fd, buffer.data(), size, static_cast<off_t>(begin)) !=
+        static_cast<ssize_t>(size)) {
+      ok = false;
+      break;
+    }
+    const auto* last = static_cast<const char*>(memrchr(buffer.data(), '\n', size));
+    if (last != nullptr) {
+      const std::uint64_t keep = begin + static_cast<std::uint64_t>(last - buffer.data()) + 1;
+      if (keep < end) ok = ::ftruncate(fd, static_cast<off_t>(keep)) == 0;
+      break;
+    }
+    scanned_to = begin;
+  }
+  const int saved = errno;
+  ::close(fd);
+  errno = saved;
+  return ok;
 }
 
 }  // namespace
 
-std::string fingerprint_of(const std::string& text) {
-  std::uint64_t hash = 1469598103934665603ULL;  // FNV-1a 64 offset basis
-  for (const unsigned char c : text) {
-    hash ^= c;
-    hash *= 1099511628211ULL;  // FNV-1a 64 prime
-  }
-  char buffer[17];
-  std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(hash));
-  return buffer;
-}
+JournalCorruptError::JournalCorruptError(std::filesystem::path path, std::uint64_t line,
+                                         const std::string& message)
+    : std::runtime_error(message), path_(std::move(path)), line_(line) {}
+
+std::string fingerprint_of(const std::string& text) { return hex64(fnv1a64(text)); }
 
 JournalWriter::JournalWriter(const std::filesystem::path& path, const std::string& fingerprint,
                              bool append)
@@ -265,20 +375,16 @@ JournalWriter::JournalWriter(const std::filesystem::path& path, const std::strin
                              path.string() + ": " + reason);
   };
   if (append) {
-    // A kill may have left a torn last line: end it, so the next record starts on its own
-    // line (the reader skips the torn one).
-    std::FILE* check = std::fopen(path.c_str(), "rb");
-    if (check != nullptr) {
-      bool needs_newline = false;
-      if (std::fseek(check, -1, SEEK_END) == 0) needs_newline = std::fgetc(check) != '\n';
-      std::fclose(check);
-      if (needs_newline && (std::fputc('\n', file_) == EOF || std::fflush(file_) != 0)) {
-        fail("write");
-      }
-    }
+    // A kill may have left a torn last line: cut it off, so the next record starts on its own
+    // line and every complete line is a whole record (checksummed journals refuse any other).
+    if (!drop_torn_last_line(path)) fail("cut the torn last line of");
     if (std::fseek(file_, 0, SEEK_END) != 0) fail("seek in");
   } else {
-    if (std::fprintf(file_, "%s %d %s\n", kJournalMagic, version_, fingerprint.c_str()) < 0 ||
+    std::string header =
+        std::string(kJournalMagic) + " " + std::to_string(version_) + " " + fingerprint;
+    if (version_ >= kFirstChecksummedJournalVersion) append_checksum(header);
+    header += '\n';
+    if (std::fwrite(header.data(), 1, header.size(), file_) != header.size() ||
         std::fflush(file_) != 0) {
       fail("write");
     }
@@ -323,6 +429,7 @@ std::uint64_t JournalWriter::append(const JournalRecord& record) {
   }
   line += ' ';
   line += quote(record.message);
+  if (version_ >= kFirstChecksummedJournalVersion) append_checksum(line);
   line += '\n';
   if (std::fwrite(line.data(), 1, line.size(), file_) != line.size() || std::fflush(file_) != 0) {
     throw std::runtime_error("cannot write the case journal " + path_.string() + ": " +
@@ -348,9 +455,11 @@ JournalContents read_journal(const std::filesystem::path& path, JournalSeries se
   if (!std::getline(in, line)) throw std::runtime_error(path.string() + " is empty");
   contents.version = parse_header(line, path, contents.fingerprint);
   std::uint64_t offset = line.size() + 1;
+  std::uint64_t line_number = 1;
   while (true) {
     const bool complete = static_cast<bool>(std::getline(in, line));
     if (!complete) break;
+    ++line_number;
     const std::uint64_t line_offset = offset;
     offset += line.size() + 1;
     if (in.eof()) {  // no trailing newline: the line being written when the process died
@@ -358,7 +467,7 @@ JournalContents read_journal(const std::filesystem::path& path, JournalSeries se
       break;
     }
     JournalRecord record;
-    if (!parse_record(line, contents.version, series, record)) {
+    if (!read_record_line(line, contents.version, series, path, line_number, record)) {
       ++contents.skipped_lines;
       continue;
     }
@@ -389,12 +498,19 @@ CaseSeries JournalSeriesReader::read(std::uint64_t line_offset, std::int64_t cas
   in_.seekg(static_cast<std::streamoff>(line_offset));
   std::string line;
   JournalRecord record;
-  // A complete line ends in '\n' (getline then stops before the end of the file).
-  if (!in_ || !std::getline(in_, line) || in_.eof() ||
-      !parse_record(line, version_, JournalSeries::load, record) || record.case_id != case_id) {
+  // A complete line ends in '\n' (getline then stops before the end of the file); a
+  // checksummed one must match its checksum.
+  std::optional<std::string_view> payload;
+  if (in_ && std::getline(in_, line) && !in_.eof()) {
+    payload = version_ >= kFirstChecksummedJournalVersion ? checked_payload(line)
+                                                          : std::optional<std::string_view>(line);
+  }
+  if (!payload || !parse_record(*payload, version_, JournalSeries::load, record) ||
+      record.case_id != case_id) {
     throw std::runtime_error("the case journal " + path_.string() +
-                             " holds no complete record of case " + std::to_string(case_id) +
-                             " at byte " + std::to_string(line_offset));
+                             " holds no complete, intact record of case " +
+                             std::to_string(case_id) + " at byte " + std::to_string(line_offset) +
+                             " (was it edited or damaged?)");
   }
   return std::move(record.series);
 }

@@ -4,13 +4,15 @@
 // skips the cases it holds and appends the rest; the HDF5 file is rebuilt from it. The journal
 // holds each case's time series too (exact), so a run keeps only small records in memory and
 // reads the series back from the journal when it writes the results file
-// (JournalSeriesReader): the file of a resumed run is the file of an uninterrupted one.
+// (JournalSeriesReader): the file of a resumed run is the file of an uninterrupted one. Every
+// line carries a checksum (FNV-1a 64): an edited or damaged line is refused, not resumed from.
 #pragma once
 
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -18,9 +20,26 @@
 
 namespace roverlab::results {
 
-/// Journal format version written by JournalWriter for a new journal. Version 1 (no series)
-/// is still read, and appended to in its own format.
-inline constexpr int kJournalVersion = 2;
+/// Journal format version written by JournalWriter for a new journal: 3, every line ending in a
+/// checksum. Versions 2 (no checksums) and 1 (no series either) are still read, unchecked, and
+/// appended to in their own format.
+inline constexpr int kJournalVersion = 3;
+
+/// A complete line of a checksummed (version 3) journal that does not match its checksum, or
+/// does not parse: the journal was edited or damaged. what() names the journal and the line and
+/// says to delete the journal to start over.
+class JournalCorruptError : public std::runtime_error {
+ public:
+  JournalCorruptError(std::filesystem::path path, std::uint64_t line, const std::string& message);
+  /// The journal.
+  [[nodiscard]] const std::filesystem::path& path() const noexcept { return path_; }
+  /// The damaged line, counted from 1 (the header).
+  [[nodiscard]] std::uint64_t line() const noexcept { return line_; }
+
+ private:
+  std::filesystem::path path_;
+  std::uint64_t line_ = 0;
+};
 
 /// One finished case as the journal keeps it (inputs are recomputed from the study).
 struct JournalRecord {
@@ -43,7 +62,8 @@ class JournalWriter {
  public:
   /// Creates (truncate) or appends to the journal; a new journal starts with a header line
   /// holding `fingerprint` and kJournalVersion; appending keeps the format of the journal's
-  /// header (version 1 journals get version 1 lines). Throws std::runtime_error naming the path
+  /// header (version 1 journals get version 1 lines) and first cuts off a torn last line (one
+  /// without its '\n', which a kill left). Throws std::runtime_error naming the path
   /// and the system's reason on failure (e.g. "No space left on device").
   JournalWriter(const std::filesystem::path& path, const std::string& fingerprint, bool append);
   ~JournalWriter();
@@ -71,7 +91,8 @@ struct JournalContents {
   int version = kJournalVersion;
   /// Records sorted by case id, each id once (the first occurrence kept).
   std::vector<JournalRecord> records;
-  /// Lines that could not be read (a truncated last line after a kill is expected).
+  /// Lines that could not be read: a truncated last line (a kill while it was written), and in
+  /// journals of version 1 or 2 any line that does not parse.
   int skipped_lines = 0;
 };
 
@@ -79,7 +100,9 @@ struct JournalContents {
 /// line offset (skip: what a resumed run needs; JournalSeriesReader reads a series later).
 enum class JournalSeries { skip, load };
 
-/// Reads a journal; throws std::runtime_error if it cannot be opened or has no header.
+/// Reads a journal; throws std::runtime_error if it cannot be opened or has no header, and
+/// JournalCorruptError (version 3) for a complete line that does not match its checksum or
+/// does not parse. A last line without its '\n' (torn by a kill) is skipped silently.
 [[nodiscard]] JournalContents read_journal(const std::filesystem::path& path,
                                            JournalSeries series = JournalSeries::skip);
 

@@ -436,3 +436,45 @@ TEST(CrashSafety, InterruptStopsCleanlyAndKeepsFinishedCases) {
 
 }  // namespace
 }  // namespace roverlab::app
+
+namespace roverlab::app {
+namespace {
+
+// A journal line edited into another well-formed record is refused by --resume: exit 3, naming
+// the journal and the line, saying to delete the journal (the run does not start).
+TEST(CrashSafety, EditedJournalLineIsRefusedOnResume) {
+  char pattern[] = "/tmp/roverlab_edited_journal_XXXXXX";
+  ASSERT_NE(mkdtemp(pattern), nullptr);
+  const fs::path dir = pattern;
+  const fs::path output = dir / "out.h5";
+  const fs::path journal = dir / "out.h5.journal";
+  {
+    results::JournalWriter writer(journal, "0123456789abcdef", false);
+    for (std::int64_t id = 0; id < 2; ++id) {
+      results::JournalRecord record;
+      record.case_id = id;
+      record.metrics = {1.0, 2.0};
+      writer.append(record);
+    }
+  }
+  std::string text = read_text(journal);
+  const std::size_t line3 = text.find("\nC 1 ");
+  ASSERT_NE(line3, std::string::npos) << text;
+  text[line3 + 3] = '5';  // case 1 becomes case 5: still a well-formed line
+  std::ofstream(journal, std::ios::binary | std::ios::trunc) << text;
+
+  RunArguments args;
+  args.output_h5 = output.string();
+  args.resume = true;
+  args.quiet = true;
+  std::ostringstream out, err;
+  EXPECT_EQ(run_command(args, out, err), kExitInternal);
+  EXPECT_NE(err.str().find(journal.string()), std::string::npos) << err.str();
+  EXPECT_NE(err.str().find("corrupt at line 3"), std::string::npos) << err.str();
+  EXPECT_NE(err.str().find("delete the journal to start over"), std::string::npos) << err.str();
+  EXPECT_FALSE(fs::exists(output));
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace roverlab::app

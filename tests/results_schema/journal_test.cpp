@@ -1,7 +1,9 @@
 // Tests of the case journal (results_schema/journal.hpp): exact round trips of metrics and
-// series (hexadecimal doubles), series read back by line offset, torn last lines skipped,
-// version 1 journals (no series) still read and appended to in their own format, and write
-// failures that name the path and the system's reason (a full disk: /dev/full).
+// series (hexadecimal doubles), series read back by line offset, torn last lines skipped (and
+// cut off on resume), edited or damaged lines refused by their checksum naming the journal and
+// the line, version 1 and 2 journals (no checksums) still read and appended to in their own
+// format, and write failures that name the path and the system's reason (a full disk:
+// /dev/full).
 #include "results_schema/journal.hpp"
 
 #include <gtest/gtest.h>
@@ -92,7 +94,7 @@ TEST_F(JournalTest, MetricsAndSeriesRoundTripExactly) {
   }
   const JournalContents loaded = read_journal(path, JournalSeries::load);
   EXPECT_EQ(loaded.fingerprint, "0123456789abcdef");
-  EXPECT_EQ(loaded.version, 2);
+  EXPECT_EQ(loaded.version, kJournalVersion);
   EXPECT_EQ(loaded.skipped_lines, 0);
   ASSERT_EQ(loaded.records.size(), 3U);
   // Sorted by case id: 1 (failed), 3 (series), 4 (no samples).
@@ -144,14 +146,15 @@ TEST_F(JournalTest, TornLastLineIsSkippedAndAppendingContinuesOnANewLine) {
   ASSERT_EQ(contents.records.size(), 1U);
   EXPECT_EQ(contents.records[0].case_id, 4);
 
-  // --resume appends after the torn line; the old and the new record read back.
+  // --resume cuts the torn line off and appends after the last complete one; the old and the
+  // new record read back, and every line is whole.
   std::uint64_t offset = 0;
   {
     JournalWriter writer(path, "f", true);
     offset = writer.append(records[0]);
   }
   contents = read_journal(path, JournalSeries::load);
-  EXPECT_EQ(contents.skipped_lines, 1);
+  EXPECT_EQ(contents.skipped_lines, 0);
   ASSERT_EQ(contents.records.size(), 2U);
   EXPECT_EQ(contents.records[0].case_id, 3);
   EXPECT_EQ(contents.records[0].line_offset, offset);
@@ -196,19 +199,133 @@ TEST_F(JournalTest, Version1JournalIsReadAndAppendedInItsOwnFormat) {
 
 TEST_F(JournalTest, UnknownVersionOrForeignFileIsRejectedNamingIt) {
   const fs::path future = output("future.journal");
-  std::ofstream(future) << "roverlab-journal 3 abc\nC 0 0 0p+0 0 0 0 \"\"\n";
+  const std::string future_version = std::to_string(kJournalVersion + 1);
+  std::ofstream(future) << "roverlab-journal " << future_version
+                        << " abc\nC 0 0 0p+0 0 0 0 \"\"\n";
   try {
     (void)read_journal(future);
-    FAIL() << "read a version 3 journal";
+    FAIL() << "read a version " << future_version << " journal";
   } catch (const std::runtime_error& error) {
     const std::string message = error.what();
-    EXPECT_NE(message.find("version 3"), std::string::npos) << message;
+    EXPECT_NE(message.find("version " + future_version), std::string::npos) << message;
     EXPECT_NE(message.find(future.string()), std::string::npos) << message;
   }
   const fs::path foreign = output("foreign.journal");
   std::ofstream(foreign) << "slip,drawbar_pull_N\n0.1,3\n";
   EXPECT_THROW((void)read_journal(foreign), std::runtime_error);
   EXPECT_THROW(JournalWriter(foreign, "abc", true), std::runtime_error);
+}
+
+std::vector<std::string> read_lines(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+void write_lines(const fs::path& path, const std::vector<std::string>& lines, bool last_newline) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    out << lines[i];
+    if (i + 1 < lines.size() || last_newline) out << '\n';
+  }
+}
+
+// Expects read_journal to refuse `path` as corrupt at `line`, naming the journal, the line and
+// the way out.
+void expect_corrupt_at(const fs::path& path, std::uint64_t line) {
+  try {
+    (void)read_journal(path);
+    FAIL() << "read an edited journal";
+  } catch (const JournalCorruptError& error) {
+    const std::string message = error.what();
+    EXPECT_EQ(error.line(), line);
+    EXPECT_EQ(error.path(), path);
+    EXPECT_NE(message.find(path.string()), std::string::npos) << message;
+    EXPECT_NE(message.find("line " + std::to_string(line)), std::string::npos) << message;
+    EXPECT_NE(message.find("corrupt"), std::string::npos) << message;
+    EXPECT_NE(message.find("delete the journal to start over"), std::string::npos) << message;
+  }
+}
+
+// A line changed into another well-formed record (a metric edited, the case id edited, even the
+// whole line replaced by a line of another journal with the same content) is refused; so is an
+// edited header. Only the torn last line (no '\n') is skipped, as after a kill.
+TEST_F(JournalTest, EditedLineIsRefusedNamingTheJournalAndTheLine) {
+  const fs::path path = output("edited.journal");
+  {
+    JournalWriter writer(path, "0123456789abcdef", false);
+    for (const JournalRecord& r : sample_records()) writer.append(r);
+  }
+  const std::vector<std::string> lines = read_lines(path);
+  ASSERT_EQ(lines.size(), 4U);  // header and three records
+  ASSERT_EQ(read_journal(path).records.size(), 3U);
+  const fs::path edited = output("edited_copy.journal");
+
+  // Line 4 (case 4): metric 1.0 ("1p+0") becomes 2.0; the line still parses.
+  std::vector<std::string> changed = lines;
+  const std::size_t at = changed[3].find(" 1p+0 ");
+  ASSERT_NE(at, std::string::npos) << changed[3];
+  changed[3].replace(at, 6, " 1p+1 ");
+  write_lines(edited, changed, true);
+  expect_corrupt_at(edited, 4);
+
+  // Line 2: the case id 3 becomes 5.
+  changed = lines;
+  ASSERT_EQ(changed[1].rfind("C 3 ", 0), 0U) << changed[1];
+  changed[1][2] = '5';
+  write_lines(edited, changed, true);
+  expect_corrupt_at(edited, 2);
+
+  // The checksum alone edited, or dropped (a version 2 line in a version 3 journal).
+  changed = lines;
+  changed[2].back() = changed[2].back() == '0' ? '1' : '0';
+  write_lines(edited, changed, true);
+  expect_corrupt_at(edited, 3);
+  changed = lines;
+  changed[2].resize(changed[2].rfind(' '));
+  write_lines(edited, changed, true);
+  expect_corrupt_at(edited, 3);
+
+  // The header's fingerprint edited.
+  changed = lines;
+  changed[0][changed[0].find("0123")] = 'f';
+  write_lines(edited, changed, true);
+  expect_corrupt_at(edited, 1);
+
+  // The same edit on a last line without its '\n' is a torn line: skipped silently.
+  changed = lines;
+  changed[3].replace(at, 6, " 1p+1 ");
+  write_lines(edited, changed, false);
+  const JournalContents torn = read_journal(edited);
+  EXPECT_EQ(torn.skipped_lines, 1);
+  EXPECT_EQ(torn.records.size(), 2U);
+}
+
+// A version 2 journal (an older roverlab: no checksums) is read as it always was, a line that
+// does not parse skipped, and appended to with version 2 lines.
+TEST_F(JournalTest, Version2JournalIsReadUncheckedAndAppendedInItsOwnFormat) {
+  const fs::path path = output("v2.journal");
+  std::ofstream(path, std::ios::binary)
+      << "roverlab-journal 2 00ff00ff00ff00ff\n"
+      << "C 0 0 1p-3 2 1.8p+1 -1p+0 2 1 0p+0 1p-1 1p+0 1p+1 \"\"\n"
+      << "not a record\n"
+      << "C 1 2 1p-2 2 nan nan 0 0 \"non-finite state\"\n";
+  JournalContents contents = read_journal(path, JournalSeries::load);
+  EXPECT_EQ(contents.version, 2);
+  EXPECT_EQ(contents.skipped_lines, 1);
+  ASSERT_EQ(contents.records.size(), 2U);
+  EXPECT_EQ(contents.records[0].series.channels, (std::vector<std::vector<double>>{{1.0, 2.0}}));
+  {
+    JournalWriter writer(path, "00ff00ff00ff00ff", true);
+    EXPECT_EQ(writer.version(), 2);
+    JournalRecord plain;
+    plain.case_id = 2;
+    plain.metrics = {0.5, 0.25};
+    writer.append(plain);
+  }
+  EXPECT_EQ(read_lines(path).back(), "C 2 0 0p+0 2 1p-1 1p-2 0 0 \"\"");
+  EXPECT_EQ(read_journal(path).records.size(), 3U);
 }
 
 // A full disk (/dev/full: every write fails with ENOSPC): the error names the journal and the
