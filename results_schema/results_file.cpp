@@ -4,6 +4,7 @@
 // kSchemaVersion on any change.
 #include "results_schema/results_file.hpp"
 
+#include <algorithm>
 #include <set>
 #include <stdexcept>
 
@@ -22,6 +23,12 @@ constexpr hsize_t kChunkRows = 1024;
 // default 1 MiB chunk cache divided among the channels of a 30-channel study, and a few cases'
 // worth of samples at typical decimations (reading one case touches one or two chunks).
 constexpr hsize_t kSeriesChunkSamples = 4096;
+// Bytes of HDF5's chunk cache per dataset the writer creates or the reader opens: room for two
+// series chunks (kSeriesChunkSamples float64 = 32 KiB each), so a block that ends inside a chunk
+// finds it again at the next block. HDF5's default (1 MiB per dataset) would keep every chunk
+// written or read of each dataset (of every file a merge holds open) for no gain: blocks go
+// through a file front to back once.
+constexpr std::size_t kChunkCacheBytes = 2 * kSeriesChunkSamples * sizeof(double);
 // Deflate (gzip) level of numeric datasets: 4 is the usual speed/size compromise.
 constexpr unsigned kDeflateLevel = 4;
 
@@ -54,6 +61,14 @@ const ColumnInfo kSeriesTimeInfo{
     "time_s", "s",
     "simulated time of each sample, the cases one after the other in row order (rover "
     "studies: time since the start of the run phase)"};
+
+// Largest size of HDF5's metadata cache per open file [bytes]. The default (32 MiB) fills with
+// the global heap collections that hold the variable-length strings (a resolved case JSON per
+// row) as a file is read or written front to back, and a merge holds several files open; blocks
+// read or write each collection once, so a small cache costs nothing and keeps memory flat.
+constexpr std::size_t kMetadataCacheMaxBytes = std::size_t{1} << 20;
+constexpr std::size_t kMetadataCacheInitialBytes = std::size_t{1} << 20;
+constexpr std::size_t kMetadataCacheMinBytes = std::size_t{1} << 19;
 
 // --- small helpers ------------------------------------------------------------------------
 
@@ -204,11 +219,38 @@ void validate_record(const CaseRecord& record, const ResultsHeader& header,
   }
 }
 
+// File access properties of every file the writer creates and the reader opens: a metadata
+// cache of at most kMetadataCacheMaxBytes.
+Handle make_file_access(const std::string& where) {
+  Handle access =
+      adopt_or_throw(HandleKind::property_list, H5Pcreate(H5P_FILE_ACCESS), "H5Pcreate", where);
+  H5AC_cache_config_t config{};
+  config.version = H5AC__CURR_CACHE_CONFIG_VERSION;
+  throw_if_failed(H5Pget_mdc_config(access.id(), &config), "H5Pget_mdc_config", where);
+  config.set_initial_size = true;
+  config.initial_size = kMetadataCacheInitialBytes;
+  config.min_size = kMetadataCacheMinBytes;
+  config.max_size = kMetadataCacheMaxBytes;
+  throw_if_failed(H5Pset_mdc_config(access.id(), &config), "H5Pset_mdc_config", where);
+  return access;
+}
+
+// Dataset access properties of every 1-D dataset: a chunk cache of kChunkCacheBytes.
+Handle make_dataset_access(const std::string& where) {
+  Handle access =
+      adopt_or_throw(HandleKind::property_list, H5Pcreate(H5P_DATASET_ACCESS), "H5Pcreate", where);
+  throw_if_failed(H5Pset_chunk_cache(access.id(), H5D_CHUNK_CACHE_NSLOTS_DEFAULT, kChunkCacheBytes,
+                                     H5D_CHUNK_CACHE_W0_DEFAULT),
+                  "H5Pset_chunk_cache", where);
+  return access;
+}
+
 // --- writing ------------------------------------------------------------------------------
 
 // Property lists and flags shared by every object the writer creates.
 struct CreationSettings {
   Handle link_creation;   // UTF-8 link names
+  Handle dataset_access;  // small chunk cache
   bool compress = false;  // deflate + shuffle available for writing
 };
 
@@ -218,6 +260,7 @@ CreationSettings make_creation_settings(const std::string& where) {
       adopt_or_throw(HandleKind::property_list, H5Pcreate(H5P_LINK_CREATE), "H5Pcreate", where);
   throw_if_failed(H5Pset_char_encoding(settings.link_creation.id(), H5T_CSET_UTF8),
                   "H5Pset_char_encoding", where);
+  settings.dataset_access = make_dataset_access(where);
 
   // Compress only if this HDF5 build can encode with deflate (it is optional in HDF5).
   unsigned deflate_config = 0;
@@ -277,7 +320,8 @@ class ExtendibleColumn {
     }
     dataset_ = adopt_or_throw(HandleKind::dataset,
                               H5Dcreate2(parent, info.name.c_str(), file_type, space.id(),
-                                         settings.link_creation.id(), creation.id(), H5P_DEFAULT),
+                                         settings.link_creation.id(), creation.id(),
+                                         settings.dataset_access.id()),
                               "H5Dcreate2", where_);
     write_string_attribute(dataset_.id(), kUnitAttribute, info.unit, where_);
     write_string_attribute(dataset_.id(), kDescriptionAttribute, info.description, where_);
@@ -368,19 +412,6 @@ hsize_t column_rows(hid_t dataset, const std::string& where, std::optional<hsize
   return rows;
 }
 
-// Every row of a numeric 1-D dataset, converted to `memory_type` (matching Number).
-template <class Number>
-std::vector<Number> read_numeric_values(hid_t dataset, hid_t memory_type, const std::string& where,
-                                        std::optional<hsize_t> expected_rows) {
-  const hsize_t rows = column_rows(dataset, where, expected_rows);
-  std::vector<Number> values(rows);
-  if (rows > 0) {  // H5Dread rejects a null buffer even for zero rows
-    throw_if_failed(H5Dread(dataset, memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
-                    "H5Dread", where);
-  }
-  return values;
-}
-
 void require_variable_string(hid_t dataset, const std::string& where) {
   Handle type = adopt_or_throw(HandleKind::datatype, H5Dget_type(dataset), "H5Dget_type", where);
   if (H5Tget_class(type.id()) != H5T_STRING || H5Tis_variable_str(type.id()) <= 0) {
@@ -402,24 +433,6 @@ class VariableStringsReclaimer {
   hid_t space_;
   void* buffer_;
 };
-
-// Every row of a variable-length string 1-D dataset.
-std::vector<std::string> read_string_values(hid_t dataset, hid_t string_type,
-                                            const std::string& where, hsize_t expected_rows) {
-  require_variable_string(dataset, where);
-  const hsize_t rows = column_rows(dataset, where, expected_rows);
-  std::vector<std::string> values;
-  if (rows == 0) return values;
-  Handle space =
-      adopt_or_throw(HandleKind::dataspace, H5Dget_space(dataset), "H5Dget_space", where);
-  std::vector<char*> texts(rows, nullptr);
-  throw_if_failed(H5Dread(dataset, string_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, texts.data()),
-                  "H5Dread", where);
-  const VariableStringsReclaimer reclaim(string_type, space.id(), texts.data());
-  values.reserve(rows);
-  for (const char* text : texts) values.emplace_back(text != nullptr ? text : "");
-  return values;
-}
 
 std::string read_scalar_string_dataset(hid_t parent, const char* name, hid_t string_type,
                                        const std::string& where) {
@@ -455,21 +468,6 @@ std::vector<std::string> read_column_order(hid_t group, const std::string& where
                         " columns but the group holds " + std::to_string(info.nlinks));
   }
   return names;
-}
-
-// Reads a numeric column group into per-column infos and per-column values.
-void read_numeric_group(hid_t cases, const char* group_name, const std::string& cases_where,
-                        hsize_t rows, std::vector<ColumnInfo>& infos,
-                        std::vector<std::vector<double>>& values) {
-  const std::string where = cases_where + "/" + group_name;
-  Handle group = open_group(cases, group_name, where);
-  for (const std::string& name : read_column_order(group.id(), where)) {
-    const std::string column_where = where + "/" + name;
-    Handle dataset = open_dataset(group.id(), name, column_where);
-    infos.push_back(read_column_info(dataset.id(), name, column_where));
-    values.push_back(
-        read_numeric_values<double>(dataset.id(), H5T_NATIVE_DOUBLE, column_where, rows));
-  }
 }
 
 Provenance read_provenance_attributes(hid_t group, const std::string& where) {
@@ -696,9 +694,11 @@ ResultsWriter ResultsWriter::create(const std::filesystem::path& path,
                                         "H5Pcreate", file_name);
   throw_if_failed(H5Pset_userblock(file_creation.id(), kIntegrityBlockBytes), "H5Pset_userblock",
                   file_name);
-  s.file = adopt_or_throw(HandleKind::file,
-                          H5Fcreate(path.c_str(), H5F_ACC_TRUNC, file_creation.id(), H5P_DEFAULT),
-                          "H5Fcreate", file_name);
+  const Handle file_access = make_file_access(file_name);
+  s.file = adopt_or_throw(
+      HandleKind::file,
+      H5Fcreate(path.c_str(), H5F_ACC_TRUNC, file_creation.id(), file_access.id()), "H5Fcreate",
+      file_name);
   s.string_type = make_utf8_string_type();
   const hid_t text = s.string_type.id();
   const CreationSettings settings = make_creation_settings(file_name);
@@ -864,11 +864,97 @@ bool ResultsWriter::is_open() const noexcept { return state_ && state_->open; }
 
 std::int64_t ResultsWriter::case_count() const noexcept { return state_ ? state_->appended : 0; }
 
-// --- read_results -------------------------------------------------------------------------
+// --- ResultsReader ------------------------------------------------------------------------
 
-ResultsFile read_results(const std::filesystem::path& path) {
-  const Hdf5AutoPrintOff quiet;
-  const std::string file_name = path.string();
+namespace {
+
+// One open 1-D dataset and its name in error messages.
+struct OpenColumn {
+  Handle dataset;
+  std::string where;
+};
+
+OpenColumn open_column(hid_t parent, const std::string& name, const std::string& where,
+                       hid_t access) {
+  const htri_t exists = H5Lexists(parent, name.c_str(), H5P_DEFAULT);
+  if (exists < 0) throw Hdf5Error("H5Lexists", where);
+  if (exists == 0) throw Hdf5Error("read_results", where, "the dataset is missing");
+  return OpenColumn{adopt_or_throw(HandleKind::dataset, H5Dopen2(parent, name.c_str(), access),
+                                   "H5Dopen2", where),
+                    where};
+}
+
+// Selects rows [first, first + count) of `dataset` in a new file dataspace.
+Handle select_rows(hid_t dataset, hsize_t first, hsize_t count, const std::string& where) {
+  Handle file_space =
+      adopt_or_throw(HandleKind::dataspace, H5Dget_space(dataset), "H5Dget_space", where);
+  throw_if_failed(
+      H5Sselect_hyperslab(file_space.id(), H5S_SELECT_SET, &first, nullptr, &count, nullptr),
+      "H5Sselect_hyperslab", where);
+  return file_space;
+}
+
+// Rows [first, first + count) of a numeric 1-D dataset, converted to `memory_type`.
+template <class Number>
+std::vector<Number> read_numeric_rows(const OpenColumn& column, hid_t memory_type, hsize_t first,
+                                      hsize_t count) {
+  std::vector<Number> values(count);
+  if (count == 0) return values;  // H5Dread rejects a null buffer even for zero rows
+  Handle file_space = select_rows(column.dataset.id(), first, count, column.where);
+  Handle memory_space = adopt_or_throw(HandleKind::dataspace, H5Screate_simple(1, &count, nullptr),
+                                       "H5Screate_simple", column.where);
+  throw_if_failed(H5Dread(column.dataset.id(), memory_type, memory_space.id(), file_space.id(),
+                          H5P_DEFAULT, values.data()),
+                  "H5Dread", column.where);
+  return values;
+}
+
+// Rows [first, first + count) of a variable-length string 1-D dataset.
+std::vector<std::string> read_string_rows(const OpenColumn& column, hid_t string_type,
+                                          hsize_t first, hsize_t count) {
+  std::vector<std::string> values;
+  if (count == 0) return values;
+  Handle file_space = select_rows(column.dataset.id(), first, count, column.where);
+  Handle memory_space = adopt_or_throw(HandleKind::dataspace, H5Screate_simple(1, &count, nullptr),
+                                       "H5Screate_simple", column.where);
+  std::vector<char*> texts(count, nullptr);
+  throw_if_failed(H5Dread(column.dataset.id(), string_type, memory_space.id(), file_space.id(),
+                          H5P_DEFAULT, texts.data()),
+                  "H5Dread", column.where);
+  const VariableStringsReclaimer reclaim(string_type, memory_space.id(), texts.data());
+  values.reserve(count);
+  for (const char* text : texts) values.emplace_back(text != nullptr ? text : "");
+  return values;
+}
+
+}  // namespace
+
+struct ResultsReader::State {
+  std::string file_name;
+  Handle file;  // declared before the datasets: destroyed after them
+  Handle string_type;
+  Handle dataset_access;  // small chunk cache (kChunkCacheBytes)
+  ResultsHeader header;
+  std::optional<Provenance> provenance;
+  int schema_version = 0;
+  std::string schema_name;
+  Integrity integrity = Integrity::unverified;
+
+  hsize_t rows = 0;
+  hsize_t next_row = 0;
+  hsize_t next_sample = 0;  // first sample of next_row in the /series datasets
+  bool has_series = false;  // schema version 2 on
+
+  OpenColumn case_id, status, message, resolved_json, wall_time;
+  std::vector<OpenColumn> parameters, labels, metrics;
+  OpenColumn series_count, series_time;
+  std::vector<OpenColumn> series_channels;
+
+  void open(const std::filesystem::path& path);
+};
+
+void ResultsReader::State::open(const std::filesystem::path& path) {
+  file_name = path.string();
 
   // The file itself: clear messages before HDF5 gets a chance to produce obscure ones.
   std::error_code filesystem_error;
@@ -879,18 +965,20 @@ ResultsFile read_results(const std::filesystem::path& path) {
     throw Hdf5Error("read_results", file_name, "the path is a directory, not a results file");
   }
   // The raw bytes next, before HDF5 reads any of them: HDF5 can crash on a damaged file.
-  const Integrity integrity = check_results_file(path);
+  integrity = check_results_file(path);
   const htri_t is_hdf5 = H5Fis_hdf5(path.c_str());
   if (is_hdf5 < 0) throw Hdf5Error("H5Fis_hdf5", file_name, "the file cannot be read");
   if (is_hdf5 == 0) throw Hdf5Error("read_results", file_name, "not an HDF5 file");
-  Handle file = adopt_or_throw(HandleKind::file, H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT),
-                               "H5Fopen", file_name);
-  Handle string_type = make_utf8_string_type();
+  const Handle file_access = make_file_access(file_name);
+  file = adopt_or_throw(HandleKind::file,
+                        H5Fopen(path.c_str(), H5F_ACC_RDONLY, file_access.id()), "H5Fopen",
+                        file_name);
+  string_type = make_utf8_string_type();
   const hid_t text = string_type.id();
+  dataset_access = make_dataset_access(file_name);
+  const hid_t access = dataset_access.id();
 
   // Schema identity first: nothing else is meaningful in a foreign file.
-  ResultsFile result;
-  result.integrity = integrity;
   const std::string root_where = location(file_name, "/");
   Handle root = adopt_or_throw(HandleKind::group, H5Gopen2(file.id(), "/", H5P_DEFAULT), "H5Gopen2",
                                root_where);
@@ -898,28 +986,25 @@ ResultsFile read_results(const std::filesystem::path& path) {
     throw Hdf5Error("read_results", file_name,
                     "no root attribute schema_name: not a " + std::string(kSchemaName) + " file");
   }
-  result.schema_name = read_string_attribute(root.id(), "schema_name", root_where);
-  if (result.schema_name != kSchemaName) {
+  schema_name = read_string_attribute(root.id(), "schema_name", root_where);
+  if (schema_name != kSchemaName) {
     throw Hdf5Error(
         "read_results", file_name,
-        "schema_name is '" + result.schema_name + "', expected '" + std::string(kSchemaName) + "'");
+        "schema_name is '" + schema_name + "', expected '" + std::string(kSchemaName) + "'");
   }
-  result.schema_version = read_int32_attribute(root.id(), "schema_version", root_where);
-  if (result.schema_version < kOldestReadableSchemaVersion ||
-      result.schema_version > kSchemaVersion) {
+  schema_version = read_int32_attribute(root.id(), "schema_version", root_where);
+  if (schema_version < kOldestReadableSchemaVersion || schema_version > kSchemaVersion) {
     throw Hdf5Error("read_results", file_name,
-                    "schema_version " + std::to_string(result.schema_version) +
+                    "schema_version " + std::to_string(schema_version) +
                         " is not supported; this reader supports versions " +
                         std::to_string(kOldestReadableSchemaVersion) + " to " +
                         std::to_string(kSchemaVersion));
   }
-  if (result.schema_version >= kFirstSealedSchemaVersion && integrity == Integrity::unverified) {
-    throw CorruptResultsError(file_name, "schema_version " +
-                                             std::to_string(result.schema_version) +
+  if (schema_version >= kFirstSealedSchemaVersion && integrity == Integrity::unverified) {
+    throw CorruptResultsError(file_name, "schema_version " + std::to_string(schema_version) +
                                              " but no integrity block in front of the HDF5 data "
                                              "(was it rewritten by another tool?)");
   }
-  ResultsHeader& header = result.header;
   header.study_type = read_string_attribute(root.id(), "study_type", root_where);
 
   // /input
@@ -939,135 +1024,232 @@ ResultsFile read_results(const std::filesystem::path& path) {
   const std::string cases_where = location(file_name, "/cases");
   Handle cases = open_group(root.id(), kCasesGroup, cases_where);
   auto open_case_column = [&](const char* name) {
-    return open_dataset(cases.id(), name, cases_where + "/" + name);
+    return open_column(cases.id(), name, cases_where + "/" + name, access);
   };
-  const std::vector<std::int64_t> case_ids = read_numeric_values<std::int64_t>(
-      open_case_column("case_id").id(), H5T_NATIVE_INT64, cases_where + "/case_id", std::nullopt);
-  const hsize_t rows = case_ids.size();
-  const std::vector<std::int8_t> statuses = read_numeric_values<std::int8_t>(
-      open_case_column("status").id(), H5T_NATIVE_INT8, cases_where + "/status", rows);
-  const std::vector<std::string> messages =
-      read_string_values(open_case_column("message").id(), text, cases_where + "/message", rows);
-  const std::vector<std::string> resolved = read_string_values(
-      open_case_column("resolved_json").id(), text, cases_where + "/resolved_json", rows);
-
-  std::vector<std::vector<double>> parameters;
-  std::vector<std::vector<double>> metrics;
-  std::vector<std::vector<std::string>> labels;
-  read_numeric_group(cases.id(), kParametersGroup, cases_where, rows, header.parameter_columns,
-                     parameters);
-  read_numeric_group(cases.id(), kMetricsGroup, cases_where, rows, header.metric_columns, metrics);
-  {
-    const std::string where = cases_where + "/" + kLabelsGroup;
-    Handle group = open_group(cases.id(), kLabelsGroup, where);
-    for (const std::string& name : read_column_order(group.id(), where)) {
-      const std::string column_where = where + "/" + name;
-      Handle dataset = open_dataset(group.id(), name, column_where);
-      header.label_columns.push_back(read_column_info(dataset.id(), name, column_where));
-      labels.push_back(read_string_values(dataset.id(), text, column_where, rows));
-    }
+  case_id = open_case_column("case_id");
+  rows = column_rows(case_id.dataset.id(), case_id.where, std::nullopt);
+  status = open_case_column("status");
+  column_rows(status.dataset.id(), status.where, rows);
+  message = open_case_column("message");
+  resolved_json = open_case_column("resolved_json");
+  for (const OpenColumn* strings : {&message, &resolved_json}) {
+    require_variable_string(strings->dataset.id(), strings->where);
+    column_rows(strings->dataset.id(), strings->where, rows);
   }
+  auto open_column_group = [&](const char* group_name, bool strings,
+                               std::vector<ColumnInfo>& infos, std::vector<OpenColumn>& columns) {
+    const std::string where = cases_where + "/" + group_name;
+    Handle group = open_group(cases.id(), group_name, where);
+    for (const std::string& name : read_column_order(group.id(), where)) {
+      OpenColumn column = open_column(group.id(), name, where + "/" + name, access);
+      infos.push_back(read_column_info(column.dataset.id(), name, column.where));
+      if (strings) require_variable_string(column.dataset.id(), column.where);
+      column_rows(column.dataset.id(), column.where, rows);
+      columns.push_back(std::move(column));
+    }
+  };
+  open_column_group(kParametersGroup, false, header.parameter_columns, parameters);
+  open_column_group(kLabelsGroup, true, header.label_columns, labels);
+  open_column_group(kMetricsGroup, false, header.metric_columns, metrics);
 
   // /provenance: per-case wall times always, run attributes only after close().
-  std::vector<double> wall_times;
   {
     const std::string where = location(file_name, "/provenance");
-    Handle provenance = open_group(root.id(), kProvenanceGroup, where);
-    const Handle wall_time_dataset =
-        open_dataset(provenance.id(), "wall_time_s", where + "/wall_time_s");
-    wall_times = read_numeric_values<double>(wall_time_dataset.id(), H5T_NATIVE_DOUBLE,
-                                             where + "/wall_time_s", rows);
-    if (has_attribute(provenance.id(), "version", where)) {
-      result.provenance = read_provenance_attributes(provenance.id(), where);
+    Handle group = open_group(root.id(), kProvenanceGroup, where);
+    wall_time = open_column(group.id(), "wall_time_s", where + "/wall_time_s", access);
+    column_rows(wall_time.dataset.id(), wall_time.where, rows);
+    if (has_attribute(group.id(), "version", where)) {
+      provenance = read_provenance_attributes(group.id(), where);
     }
   }
 
   // /series (version 2 on): counts per row, then every row's samples in row order.
-  std::vector<std::int64_t> series_counts;
+  has_series = schema_version >= kFirstSeriesSchemaVersion;
+  if (!has_series) return;
+  const std::string where = location(file_name, "/series");
+  Handle series = open_group(root.id(), kSeriesGroup, where);
+  const std::vector<std::string> names =
+      split_names(read_string_attribute(series.id(), kOrderAttribute, where));
+  H5G_info_t info{};
+  throw_if_failed(H5Gget_info(series.id(), &info), "H5Gget_info", where);
+  if (info.nlinks != names.size() + 2) {
+    throw Hdf5Error("read_results", where,
+                    "attribute order names " + std::to_string(names.size()) +
+                        " channels, so the group should hold " + std::to_string(names.size() + 2) +
+                        " datasets (with count and time_s), but it holds " +
+                        std::to_string(info.nlinks));
+  }
+  series_count = open_column(series.id(), kSeriesCountInfo.name, where + "/count", access);
+  column_rows(series_count.dataset.id(), series_count.where, rows);
+  // The counts, block by block: none negative, and their sum is every sample dataset's length.
+  hsize_t total = 0;
+  for (hsize_t first = 0; first < rows; first += kDefaultBlockRows) {
+    const hsize_t count = std::min<hsize_t>(kDefaultBlockRows, rows - first);
+    const std::vector<std::int64_t> counts =
+        read_numeric_rows<std::int64_t>(series_count, H5T_NATIVE_INT64, first, count);
+    for (std::size_t i = 0; i < counts.size(); ++i) {
+      if (counts[i] < 0) {
+        throw Hdf5Error("read_results", series_count.where,
+                        "row " + std::to_string(first + i) + " has a negative count " +
+                            std::to_string(counts[i]));
+      }
+      total += static_cast<hsize_t>(counts[i]);
+    }
+  }
+  auto open_samples = [&](const std::string& name) {
+    OpenColumn column = open_column(series.id(), name, where + "/" + name, access);
+    const hsize_t length = column_rows(column.dataset.id(), column.where, std::nullopt);
+    if (length != total) {
+      throw Hdf5Error("read_results", column.where,
+                      "the dataset has " + std::to_string(length) +
+                          " samples, the counts of /series/count add up to " +
+                          std::to_string(total));
+    }
+    return column;
+  };
+  series_time = open_samples(kSeriesTimeInfo.name);
+  for (const std::string& name : names) {
+    if (name == kSeriesCountInfo.name || name == kSeriesTimeInfo.name) {
+      throw Hdf5Error("read_results", where,
+                      "attribute order names the fixed dataset '" + name + "' as a channel");
+    }
+    OpenColumn column = open_samples(name);
+    header.series_columns.push_back(read_column_info(column.dataset.id(), name, column.where));
+    series_channels.push_back(std::move(column));
+  }
+}
+
+ResultsReader::ResultsReader(const std::filesystem::path& path) : state_(std::make_unique<State>()) {
+  const Hdf5AutoPrintOff quiet;
+  state_->open(path);
+}
+
+ResultsReader::ResultsReader(ResultsReader&&) noexcept = default;
+ResultsReader& ResultsReader::operator=(ResultsReader&&) noexcept = default;
+ResultsReader::~ResultsReader() = default;
+
+const ResultsHeader& ResultsReader::header() const noexcept { return state_->header; }
+const std::optional<Provenance>& ResultsReader::provenance() const noexcept {
+  return state_->provenance;
+}
+int ResultsReader::schema_version() const noexcept { return state_->schema_version; }
+const std::string& ResultsReader::schema_name() const noexcept { return state_->schema_name; }
+Integrity ResultsReader::integrity() const noexcept { return state_->integrity; }
+std::size_t ResultsReader::rows() const noexcept { return state_->rows; }
+std::size_t ResultsReader::rows_read() const noexcept { return state_->next_row; }
+
+std::vector<std::int64_t> ResultsReader::read_case_ids(std::size_t first, std::size_t count) const {
+  State& s = *state_;
+  if (first > s.rows || count > s.rows - first) {
+    throw std::out_of_range("ResultsReader::read_case_ids: rows [" + std::to_string(first) + ", " +
+                            std::to_string(first + count) + ") of " + std::to_string(s.rows));
+  }
+  const Hdf5AutoPrintOff quiet;
+  return read_numeric_rows<std::int64_t>(s.case_id, H5T_NATIVE_INT64, first, count);
+}
+
+std::size_t ResultsReader::read(std::size_t max_rows, std::vector<CaseRecord>& out,
+                                std::size_t max_samples) {
+  State& s = *state_;
+  out.clear();
+  hsize_t count = std::min<hsize_t>(std::max<std::size_t>(max_rows, 1), s.rows - s.next_row);
+  if (count == 0) return 0;
+  const Hdf5AutoPrintOff quiet;
+  const hsize_t first = s.next_row;
+
+  // Series counts first: they may end the block early (at least one row).
+  std::vector<std::int64_t> counts;
+  hsize_t samples = 0;
+  if (s.has_series) {
+    counts = read_numeric_rows<std::int64_t>(s.series_count, H5T_NATIVE_INT64, first, count);
+    hsize_t taken = 0;
+    for (; taken < count; ++taken) {
+      const auto row_samples = static_cast<hsize_t>(counts[taken]);
+      if (taken > 0 && samples + row_samples > max_samples) break;
+      samples += row_samples;
+    }
+    count = taken;
+    counts.resize(count);
+  }
+
+  const hid_t text = s.string_type.id();
+  const auto ids = read_numeric_rows<std::int64_t>(s.case_id, H5T_NATIVE_INT64, first, count);
+  const auto statuses = read_numeric_rows<std::int8_t>(s.status, H5T_NATIVE_INT8, first, count);
+  const auto messages = read_string_rows(s.message, text, first, count);
+  const auto resolved = read_string_rows(s.resolved_json, text, first, count);
+  const auto wall_times = read_numeric_rows<double>(s.wall_time, H5T_NATIVE_DOUBLE, first, count);
+  auto read_numeric_group_rows = [&](const std::vector<OpenColumn>& columns) {
+    std::vector<std::vector<double>> values;
+    for (const OpenColumn& column : columns) {
+      values.push_back(read_numeric_rows<double>(column, H5T_NATIVE_DOUBLE, first, count));
+    }
+    return values;
+  };
+  const auto parameters = read_numeric_group_rows(s.parameters);
+  const auto metrics = read_numeric_group_rows(s.metrics);
+  std::vector<std::vector<std::string>> labels;
+  for (const OpenColumn& column : s.labels) {
+    labels.push_back(read_string_rows(column, text, first, count));
+  }
   std::vector<double> series_time;
   std::vector<std::vector<double>> series_values;
-  if (result.schema_version >= kFirstSeriesSchemaVersion) {
-    const std::string where = location(file_name, "/series");
-    Handle series = open_group(root.id(), kSeriesGroup, where);
-    const std::vector<std::string> names =
-        split_names(read_string_attribute(series.id(), kOrderAttribute, where));
-    H5G_info_t info{};
-    throw_if_failed(H5Gget_info(series.id(), &info), "H5Gget_info", where);
-    if (info.nlinks != names.size() + 2) {
-      throw Hdf5Error("read_results", where,
-                      "attribute order names " + std::to_string(names.size()) +
-                          " channels, so the group should hold " +
-                          std::to_string(names.size() + 2) +
-                          " datasets (with count and time_s), but it holds " +
-                          std::to_string(info.nlinks));
-    }
-    series_counts = read_numeric_values<std::int64_t>(
-        open_dataset(series.id(), kSeriesCountInfo.name, where + "/count").id(), H5T_NATIVE_INT64,
-        where + "/count", rows);
-    hsize_t total = 0;
-    for (std::size_t row = 0; row < series_counts.size(); ++row) {
-      if (series_counts[row] < 0) {
-        throw Hdf5Error("read_results", where + "/count",
-                        "row " + std::to_string(row) + " has a negative count " +
-                            std::to_string(series_counts[row]));
-      }
-      total += static_cast<hsize_t>(series_counts[row]);
-    }
-    // Every sample dataset holds exactly the samples the counts add up to.
-    auto read_samples = [&](const std::string& name) {
-      const std::string dataset_where = where + "/" + name;
-      Handle dataset = open_dataset(series.id(), name, dataset_where);
-      const hsize_t length = column_rows(dataset.id(), dataset_where, std::nullopt);
-      if (length != total) {
-        throw Hdf5Error("read_results", dataset_where,
-                        "the dataset has " + std::to_string(length) +
-                            " samples, the counts of /series/count add up to " +
-                            std::to_string(total));
-      }
-      return std::make_pair(read_column_info(dataset.id(), name, dataset_where),
-                            read_numeric_values<double>(dataset.id(), H5T_NATIVE_DOUBLE,
-                                                        dataset_where, std::nullopt));
-    };
-    series_time = read_samples(kSeriesTimeInfo.name).second;
-    for (const std::string& name : names) {
-      if (name == kSeriesCountInfo.name || name == kSeriesTimeInfo.name) {
-        throw Hdf5Error("read_results", where,
-                        "attribute order names the fixed dataset '" + name + "' as a channel");
-      }
-      auto [column, values] = read_samples(name);
-      header.series_columns.push_back(std::move(column));
-      series_values.push_back(std::move(values));
+  if (samples > 0) {
+    series_time = read_numeric_rows<double>(s.series_time, H5T_NATIVE_DOUBLE, s.next_sample, samples);
+    for (const OpenColumn& column : s.series_channels) {
+      series_values.push_back(
+          read_numeric_rows<double>(column, H5T_NATIVE_DOUBLE, s.next_sample, samples));
     }
   }
 
   // Rows back into records.
-  result.cases.resize(rows);
+  out.resize(count);
   std::size_t first_sample = 0;
-  for (std::size_t row = 0; row < rows; ++row) {
-    CaseRecord& record = result.cases[row];
-    record.case_id = case_ids[row];
-    const std::optional<CaseStatus> status = case_status_from_code(statuses[row]);
-    if (!status) {
-      throw Hdf5Error("read_results", cases_where + "/status",
-                      "row " + std::to_string(row) + " has unknown status code " +
+  for (std::size_t row = 0; row < count; ++row) {
+    CaseRecord& record = out[row];
+    record.case_id = ids[row];
+    const std::optional<CaseStatus> code = case_status_from_code(statuses[row]);
+    if (!code) {
+      out.clear();
+      throw Hdf5Error("read_results", s.status.where,
+                      "row " + std::to_string(first + row) + " has unknown status code " +
                           std::to_string(static_cast<int>(statuses[row])));
     }
-    record.status = *status;
+    record.status = *code;
     record.message = messages[row];
     record.resolved_case_json = resolved[row];
     record.wall_time_s = wall_times[row];
     for (const auto& column : parameters) record.parameters.push_back(column[row]);
     for (const auto& column : labels) record.labels.push_back(column[row]);
     for (const auto& column : metrics) record.metrics.push_back(column[row]);
-    if (!series_counts.empty() && series_counts[row] > 0) {
+    if (!counts.empty() && counts[row] > 0) {
       const auto begin = static_cast<std::ptrdiff_t>(first_sample);
-      const auto end = begin + static_cast<std::ptrdiff_t>(series_counts[row]);
+      const auto end = begin + static_cast<std::ptrdiff_t>(counts[row]);
       record.series.time_s.assign(series_time.begin() + begin, series_time.begin() + end);
       for (const std::vector<double>& channel : series_values) {
         record.series.channels.emplace_back(channel.begin() + begin, channel.begin() + end);
       }
-      first_sample += static_cast<std::size_t>(series_counts[row]);
+      first_sample += static_cast<std::size_t>(counts[row]);
     }
+  }
+  s.next_row += count;
+  s.next_sample += samples;
+  return count;
+}
+
+// --- read_results -------------------------------------------------------------------------
+
+ResultsFile read_results(const std::filesystem::path& path) {
+  ResultsReader reader(path);
+  ResultsFile result;
+  result.header = reader.header();
+  result.provenance = reader.provenance();
+  result.schema_version = reader.schema_version();
+  result.schema_name = reader.schema_name();
+  result.integrity = reader.integrity();
+  result.cases.reserve(reader.rows());
+  std::vector<CaseRecord> block;
+  while (reader.read(ResultsReader::kDefaultBlockRows, block) > 0) {
+    for (CaseRecord& record : block) result.cases.push_back(std::move(record));
   }
   return result;
 }

@@ -224,6 +224,52 @@ struct ResultsFile {
   Integrity integrity = Integrity::unverified;
 };
 
+/// Reads a results file block by block: the header, provenance and row count when it opens the
+/// file, then the rows in file order, as many at a time as asked for, so memory holds one block
+/// (merge_results and read_results are built on it). Opening checks what read_results checks
+/// (the integrity block first, then schema and layout) and throws the same errors. Move-only;
+/// like every HDF5 user here, one thread at a time.
+class ResultsReader {
+ public:
+  /// Rows per block read_results reads, and per block of the series-count check at open.
+  static constexpr std::size_t kDefaultBlockRows = 4096;
+
+  explicit ResultsReader(const std::filesystem::path& path);
+  ResultsReader(ResultsReader&&) noexcept;
+  ResultsReader& operator=(ResultsReader&&) noexcept;
+  ResultsReader(const ResultsReader&) = delete;
+  ResultsReader& operator=(const ResultsReader&) = delete;
+  ~ResultsReader();
+
+  [[nodiscard]] const ResultsHeader& header() const noexcept;
+  /// Absent when the writer was not closed with close().
+  [[nodiscard]] const std::optional<Provenance>& provenance() const noexcept;
+  [[nodiscard]] int schema_version() const noexcept;
+  [[nodiscard]] const std::string& schema_name() const noexcept;
+  [[nodiscard]] Integrity integrity() const noexcept;
+  /// Rows (cases) in the file.
+  [[nodiscard]] std::size_t rows() const noexcept;
+  /// Rows returned by read() so far.
+  [[nodiscard]] std::size_t rows_read() const noexcept;
+
+  /// Replaces `out` by the next rows in file order: up to `max_rows` (at least one), fewer at
+  /// the end of the file or where one more row would take the block's series past
+  /// `max_samples` samples per channel (a first row with more still comes alone). Returns the
+  /// number of rows read, 0 once every row has been read. Throws Hdf5Error for an unknown
+  /// status code or a failed read.
+  std::size_t read(std::size_t max_rows, std::vector<CaseRecord>& out,
+                   std::size_t max_samples = ResultsWriter::kWriteBlockSamples);
+
+  /// The case ids of rows [first, first + count), without the rest of the rows (does not move
+  /// the read position). Throws std::out_of_range beyond the last row.
+  [[nodiscard]] std::vector<std::int64_t> read_case_ids(std::size_t first,
+                                                        std::size_t count) const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
 /// Reads a whole results file (schema_version 1 to 3). Checks the file's integrity block on the
 /// raw bytes first (check_results_file) and throws CorruptResultsError naming the file if it
 /// does not match, before HDF5 reads anything. Throws Hdf5Error naming the file and the
