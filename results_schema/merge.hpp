@@ -21,13 +21,15 @@ struct MergeSummary {
   std::vector<std::int64_t> missing_case_ids;
 };
 
-/// Reads every shard (checking its integrity block first), checks they share the schema, study type, input, resolved study,
-/// columns and series channels, and writes their cases (series included) in case-id order to
-/// `output` (provenance: hosts joined,
-/// threads the largest, wall time the sum, per-case wall times kept). Throws MergeError for
-/// shards that do not belong together or hold the same case twice, and for a shard without a
-/// verified integrity block (schema version 1 or 2, or a writer that was not closed);
-/// CorruptResultsError (an Hdf5Error) naming a damaged shard; Hdf5Error for I/O.
+/// Checks every shard's integrity block, then opens every shard and checks they share the
+/// schema, study type, input, resolved study, columns and series channels, and writes their
+/// cases (series included) in case-id order to `output`, streaming a block of rows per shard at
+/// a time (provenance: hosts joined, threads the largest, wall time the sum, per-case wall times
+/// kept). Throws MergeError for shards that do not belong together or hold the same case twice
+/// (before anything is written), and for a shard without a verified integrity block (schema
+/// version 1 or 2, or a writer that was not closed); CorruptResultsError (an Hdf5Error) naming a
+/// damaged shard; Hdf5Error for I/O. A merge that fails after it started writing removes
+/// `output`.
 MergeSummary merge_results(const std::filesystem::path& output,
                            const std::vector<std::string>& shards);
 

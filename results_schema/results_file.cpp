@@ -1119,7 +1119,8 @@ void ResultsReader::State::open(const std::filesystem::path& path) {
   }
 }
 
-ResultsReader::ResultsReader(const std::filesystem::path& path) : state_(std::make_unique<State>()) {
+ResultsReader::ResultsReader(const std::filesystem::path& path)
+    : state_(std::make_unique<State>()) {
   const Hdf5AutoPrintOff quiet;
   state_->open(path);
 }
@@ -1194,7 +1195,8 @@ std::size_t ResultsReader::read(std::size_t max_rows, std::vector<CaseRecord>& o
   std::vector<double> series_time;
   std::vector<std::vector<double>> series_values;
   if (samples > 0) {
-    series_time = read_numeric_rows<double>(s.series_time, H5T_NATIVE_DOUBLE, s.next_sample, samples);
+    series_time =
+        read_numeric_rows<double>(s.series_time, H5T_NATIVE_DOUBLE, s.next_sample, samples);
     for (const OpenColumn& column : s.series_channels) {
       series_values.push_back(
           read_numeric_rows<double>(column, H5T_NATIVE_DOUBLE, s.next_sample, samples));

@@ -5,8 +5,9 @@
 // under /series (one contiguous ragged array per channel, CF conventions), the failed cases
 // again under /failures, and provenance (versions, host, times) kept apart under /provenance so
 // that determinism checks can compare everything else. An integrity block in front of the HDF5
-// data (integrity.hpp) lets readers refuse a damaged file before HDF5 sees it. ResultsWriter is the only writer of the
-// layout; read_results() is the reference reader used by tests and tools.
+// data (integrity.hpp) lets readers refuse a damaged file before HDF5 sees it. ResultsWriter is
+// the only writer of the layout; read_results() (on top of ResultsReader, which reads block by
+// block) is the reference reader used by tests and tools.
 //
 // HDF5 (Debian's build) is not thread-safe: use a writer, and call read_results(), from one
 // thread at a time, and never concurrently with other HDF5 code in the process.
