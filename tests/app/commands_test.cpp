@@ -276,8 +276,8 @@ TEST(ShardAndMerge, MergedShardsEqualASingleRun) {
 }
 
 TEST(ShardAndMerge, CorruptShardIsExit3NamingItAndNothingIsMerged) {
-  char pattern[] = "/tmp/roverlab_corrupt_merge_XXXXXX";
-  ASSERT_NE(mkdtemp(pattern), nullptr);
+  std::string pattern = temp_path("roverlab_corrupt_merge_XXXXXX").string();
+  ASSERT_NE(mkdtemp(pattern.data()), nullptr);
   const fs::path dir = pattern;
   std::vector<std::string> shards;
   for (int k = 1; k <= 2; ++k) {
@@ -443,8 +443,8 @@ namespace {
 // A journal line edited into another well-formed record is refused by --resume: exit 3, naming
 // the journal and the line, saying to delete the journal (the run does not start).
 TEST(CrashSafety, EditedJournalLineIsRefusedOnResume) {
-  char pattern[] = "/tmp/roverlab_edited_journal_XXXXXX";
-  ASSERT_NE(mkdtemp(pattern), nullptr);
+  std::string pattern = temp_path("roverlab_edited_journal_XXXXXX").string();
+  ASSERT_NE(mkdtemp(pattern.data()), nullptr);
   const fs::path dir = pattern;
   const fs::path output = dir / "out.h5";
   const fs::path journal = dir / "out.h5.journal";

@@ -111,8 +111,8 @@ long peak_rss_of_merge(const fs::path& output, const std::vector<fs::path>& shar
 class MergeMemory : public ::testing::Test {
  protected:
   void SetUp() override {
-    char pattern[] = "/tmp/roverlab_merge_memory_XXXXXX";
-    ASSERT_NE(mkdtemp(pattern), nullptr);
+    std::string pattern = (fs::temp_directory_path() / "roverlab_merge_memory_XXXXXX").string();
+    ASSERT_NE(mkdtemp(pattern.data()), nullptr);
     directory_ = pattern;
   }
   void TearDown() override { fs::remove_all(directory_); }

@@ -143,8 +143,8 @@ int wait_status_of_child(const std::function<void()>& body, const std::string& e
 class IntegrityTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    char pattern[] = "/tmp/roverlab_integrity_test_XXXXXX";
-    ASSERT_NE(mkdtemp(pattern), nullptr);
+    std::string pattern = (fs::temp_directory_path() / "roverlab_integrity_test_XXXXXX").string();
+    ASSERT_NE(mkdtemp(pattern.data()), nullptr);
     directory_ = pattern;
   }
   void TearDown() override { fs::remove_all(directory_); }

@@ -111,8 +111,8 @@ void expect_same_cases(const std::vector<CaseRecord>& expected,
 class MergeTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    char pattern[] = "/tmp/roverlab_merge_test_XXXXXX";
-    ASSERT_NE(mkdtemp(pattern), nullptr);
+    std::string pattern = (fs::temp_directory_path() / "roverlab_merge_test_XXXXXX").string();
+    ASSERT_NE(mkdtemp(pattern.data()), nullptr);
     directory_ = pattern;
     std::vector<std::int64_t> all;
     for (std::int64_t id = 0; id < kCaseCount; ++id) all.push_back(id);
