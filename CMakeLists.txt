@@ -1,4 +1,4 @@
-# roverlab — one project, one target per module (see docs/DESIGN.md in the design pack).
+# roverlab — one project, one target per module (docs/architecture.md).
 cmake_minimum_required(VERSION 3.25)
 project(roverlab VERSION 0.1.0 LANGUAGES C CXX)
 

@@ -1,5 +1,6 @@
-// `roverlab bench`: the speed figures of DESIGN.md, measured like `openssl speed` (median of
-// repeated timed batches on one thread; the machine may be shared, so the median is quoted).
+// `roverlab bench`: the speed figures of docs/file-formats.md "Speed figures", measured like
+// `openssl speed` (median of repeated timed batches on one thread; the machine may be shared,
+// so the median is quoted).
 #pragma once
 
 #include <ostream>

@@ -1,5 +1,6 @@
 // roverlab: the command-line program (CLI11). Subcommands: run, check, soils, bench.
-// Exit codes (DESIGN.md): 0 done; 1 done but some cases failed; 2 bad input; 3 internal/I-O.
+// Exit codes (docs/architecture.md): 0 done; 1 done but some cases failed; 2 bad input;
+// 3 internal/I-O.
 #include <iostream>
 #include <unistd.h>
 
@@ -60,7 +61,8 @@ int main(int argc, char** argv) {
   app::DiagnoseArguments diag;
   auto* diag_cmd = cli.add_subcommand("diagnose",
                                       "explain where and why the model disagrees with measurements");
-  diag_cmd->add_option("--measured", diag.measured, "measured-data CSV (DESIGN.md format)");
+  diag_cmd->add_option("--measured", diag.measured,
+                       "measured-data CSV (format: docs/file-formats.md)");
   diag_cmd->add_option("--setup", diag.setup, "setup JSON (wheel, soil, calibrate, effects)");
   diag_cmd->add_option("--out", diag.out_dir, "output folder (diagnosis.json, report.md, *.png)");
   diag_cmd->add_flag("--selftest", diag.selftest,

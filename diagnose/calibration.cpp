@@ -13,8 +13,8 @@
 namespace roverlab::diagnose {
 namespace {
 
-constexpr double kForceFloorFractionOfLoad = 0.01;  // 1 % of load (issue 5: CMU-like noise)
-constexpr double kSinkageFloor_m = 0.0005;          // 0.5 mm (issue 5: CMU-like noise)
+constexpr double kForceFloorFractionOfLoad = 0.01;  // 1 % of load (CMU-like noise)
+constexpr double kSinkageFloor_m = 0.0005;          // 0.5 mm (CMU-like noise)
 constexpr double kTorqueLeverArm_m = 0.05;          // torque floor = force floor * 5 cm
 // Grouping resolution of repeats: slips closer than this are the same commanded slip.
 constexpr double kSlipGroupResolution = 0.005;

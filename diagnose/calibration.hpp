@@ -1,6 +1,6 @@
 // Calibration of single-wheel model parameters against measurements: bounded weighted least
 // squares on Ipopt (optimize/least_squares), residuals divided by the measurement uncertainty
-// of their channel. The same "gap" measure is used by the diagnosis (DESIGN.md).
+// of their channel. The same "gap" measure is used by the diagnosis (docs/architecture.md).
 #pragma once
 
 #include <array>

@@ -1,4 +1,5 @@
-// The sim-to-real gap diagnosis (DESIGN.md "Diagnosis output"; MODEL.md §4 effect ids):
+// The sim-to-real gap diagnosis (docs/file-formats.md "Diagnosis output"; effect ids of
+// docs/model.md §4):
 //  1. calibrate the baseline's free parameters (bounded weighted least squares);
 //  2. locate: residuals per channel and regime (slip bins, slip-angle bins, load, pass) tested
 //     against the measurement uncertainty; significant regions with their direction;
@@ -92,7 +93,7 @@ struct Diagnosis {
 [[nodiscard]] Diagnosis run_diagnosis(const MeasuredData& data, const DiagnosisSetup& setup,
                                       const DiagnosisOptions& options = {});
 
-/// diagnosis.json content (DESIGN.md keys plus details).
+/// diagnosis.json content (keys of docs/file-formats.md "Diagnosis output" plus details).
 [[nodiscard]] input::Json diagnosis_json(const Diagnosis& diagnosis, const DiagnosisSetup& setup);
 /// report.md in plain words.
 [[nodiscard]] std::string diagnosis_report(const Diagnosis& diagnosis, const DiagnosisSetup& setup);

@@ -1,4 +1,4 @@
-// Measured-data CSV reader (see measured_data.hpp; format in DESIGN.md, "Measured data").
+// Measured-data CSV reader (see measured_data.hpp; format in docs/file-formats.md "Measured data").
 // Two passes: split the text into records and fields (RFC 4180 quoting, LF/CRLF, physical line
 // numbers kept per field), then map the header to known columns and check every cell,
 // collecting all errors in one ErrorSink.
@@ -18,7 +18,7 @@ namespace {
 using input::ErrorSink;
 
 // Slip ratio bounds [-]: full braking (-1) to full spin (1); beyond them the ratio has no
-// physical meaning (MODEL.md, slip definition).
+// physical meaning (docs/model.md, slip definition).
 constexpr double kSlipMin = -1.0;
 constexpr double kSlipMax = 1.0;
 // Slip angle bound [deg], inclusive: +-90 deg (pure side slip) is a valid measurement, e.g. the

@@ -1,7 +1,7 @@
-// Measured single-wheel data: the CSV reader behind `roverlab diagnose --measured DATA.csv` and
-// the validation tests (DESIGN.md, "Measured data"). One row is one steady-state test point
-// (slip, vertical load, optional slip angle, pass, trial, velocity, wheel label) with the
-// measured channels drawbar pull, torque, sinkage and lateral force; empty cells are missing
+// Measured single-wheel data: the CSV reader behind `roverlab diagnose --measured DATA.csv` and the
+// validation tests (docs/file-formats.md "Measured data"). One row is one steady-state test point
+// (slip, vertical load, optional slip angle, pass, trial, velocity, wheel label) with the measured
+// channels drawbar pull, torque, sinkage and lateral force; empty cells are missing
 // values. The reader is strict: it collects every problem of the file (unknown or duplicate
 // columns, non-numeric cells, values out of range, rows with the wrong number of fields, ...)
 // and throws them together as input::InputErrors. Errors carry a location in the pointer field,

@@ -18,7 +18,7 @@
 namespace roverlab::diagnose {
 namespace {
 
-// Noise like the CMU testbed (issue 5): forces 1 % of the load, sinkage 0.5 mm; torque as a
+// Noise like the CMU testbed's: forces 1 % of the load, sinkage 0.5 mm; torque as a
 // force at a 5 cm lever.
 constexpr double kForceNoiseFractionOfLoad = 0.01;
 constexpr double kSinkageNoise_m = 0.0005;

@@ -1,5 +1,6 @@
-// The diagnosis setup file (DESIGN.md "Diagnosis"): the wheel, the soil's known values, the
-// soil keys to calibrate with their bounds, the baseline effects and the candidate effects.
+// The diagnosis setup file (docs/file-formats.md "Diagnosis setup"): the wheel, the soil's
+// known values, the soil keys to calibrate with their bounds, the baseline effects and the
+// candidate effects.
 //
 //   {"wheel": {...}, "soil": {...} | "name",
 //    "calibrate": {"<soil key>": [lo, hi], ...},

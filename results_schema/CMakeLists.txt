@@ -1,6 +1,6 @@
 # results_schema: the HDF5 results layout (schema "roverlab.results" v1), its writer and reader.
-# Every writer of results goes through this target (DESIGN.md). HDF5 is linked PUBLIC because
-# hdf5_handle.hpp (included by results_file.hpp for Hdf5Error) includes <hdf5.h>.
+# Every writer of results goes through this target (docs/architecture.md). HDF5 is linked
+# PUBLIC because hdf5_handle.hpp (included by results_file.hpp for Hdf5Error) includes <hdf5.h>.
 add_library(roverlab_results
   hdf5_handle.cpp
   results_file.cpp

@@ -1,5 +1,6 @@
 // The --csv summary: one row per case, the columns a study chooses (for single_wheel the
-// measured-data columns of DESIGN.md, so a simulated curve feeds `roverlab diagnose` as is).
+// measured-data columns of docs/file-formats.md, so a simulated curve feeds `roverlab
+// diagnose` as is).
 // Numbers in shortest round-trip form; NaN (a failed case's metrics) as an empty field.
 #pragma once
 

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Converts the CMU K10-mini smooth-wheel trials (data/cmu_smooth_wheel/) into roverlab's
-measured-data CSV format (DESIGN.md "Measured data"), one row per trial.
+measured-data CSV format (docs/file-formats.md "Measured data"), one row per trial.
 
 Sign conventions: CMU's F_longitudinal_N is + forward thrust, i.e. drawbar pull (kept).
 CMU's F_lateral_N is positive at positive slip angle; roverlab's lateral_force_N is the soil

@@ -150,7 +150,7 @@ void check_soil_with_wheel(const SoilSpec& soil, const tm::WheelGeometry& wheel,
     if (!(modulus > 0.0)) {
       sink.add(soil_pointer + "/k_phi",
                "k_c/b + k_phi > 0 for the wheel width b = " + input::format_number(wheel.width_m) +
-                   " m (MODEL.md §2)",
+                   " m (docs/model.md §2)",
                "k_c/b + k_phi = " + input::format_number(modulus));
     }
   }

@@ -1,6 +1,6 @@
 // Runs the cases of a study on oneTBB, one case per task, and hands each finished case to a
 // single consumer in case-id order (the HDF5 writer: Debian's HDF5 is not thread-safe, so
-// exactly one thread writes; DESIGN.md). A case's result depends only on the case: the
+// exactly one thread writes; docs/architecture.md). A case's result depends only on the case: the
 // scheduler adds no shared state, so results do not depend on the thread count or order.
 #pragma once
 

@@ -1,9 +1,9 @@
 // Built-in wheel-walking gaits (gait.hpp for the data model and the angle convention).
 //
-// exomars_table1 — RCAST paper (shared/reference "DEVELOPMENT OF A DYNAMIC SIMULATION TOOL FOR
-//   THE EXOMARS ROVER") §2.3, Table 1 "Example Schedule of Events for Wheel Walking", decoded
-//   from the PDF extraction (Left 2 / Right 2 = front_left / front_right, Left 1 / Right 1 =
-//   middle, Rear 1 / Rear 2 = rear_left / rear_right), gait angles = the paper's sign:
+// exomars_table1 — RCAST paper (Bauer, Leung & Barfoot, "Development of a dynamic simulation tool
+//   for the ExoMars rover", i-SAIRAS 2005) §2.3, Table 1 "Example Schedule of Events for Wheel
+//   Walking", decoded from the PDF extraction (Left 2 / Right 2 = front_left / front_right, Left 1
+//   / Right 1 = middle, Rear 1 / Rear 2 = rear_left / rear_right), gait angles = the paper's sign:
 //     stage (s)   front legs               middle wheels        rear legs
 //     1  0-5      0 -> -45 opposite fork   rolling constraint   0 -> -45 opposite fork
 //     2  5-10     -45 -> +45 rolling       no rotation          -45 (hold) no rotation

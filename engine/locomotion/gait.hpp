@@ -1,8 +1,8 @@
 // Wheel-walking gaits as data: a one-off sequence of start stages followed by a cycle of
 // stages repeated for ever; each stage moves some legs linearly between two angles and gives
-// every wheel a control mode. RCAST paper (shared/reference, "DEVELOPMENT OF A DYNAMIC
-// SIMULATION TOOL FOR THE EXOMARS ROVER") §2.3 and its Table 1 define the modes and the
-// ExoMars sequence; builtin_gaits.hpp has the built-in gaits.
+// every wheel a control mode. RCAST paper (Bauer, Leung & Barfoot, "Development of a
+// dynamic simulation tool for the ExoMars rover", i-SAIRAS 2005) §2.3 and its Table 1 define
+// the modes and the ExoMars sequence; builtin_gaits.hpp has the built-in gaits.
 //
 // Legs are named by their WHEEL (WheelSpec::name: front_left, ... in the built-in designs); a
 // wheel's leg is the walking joint on its chain to the chassis root (wheel_chain.hpp).

@@ -1,4 +1,5 @@
-// ODE process/thread set-up and the world handle (see ode_runtime.hpp; DESIGN.md "Data flow").
+// ODE process/thread set-up and the world handle (see ode_runtime.hpp; docs/architecture.md
+// "Threads, ODE and HDF5").
 #include "engine/rig/ode_runtime.hpp"
 
 #include <ode/ode.h>

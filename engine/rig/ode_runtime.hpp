@@ -1,6 +1,6 @@
 // ODE (Open Dynamics Engine 0.16) process and thread set-up, and an owning world handle.
 //
-// DESIGN.md "Data flow" fixes the ODE rules: dInitODE2 once per process,
+// docs/architecture.md "Data flow" fixes the ODE rules: dInitODE2 once per process,
 // dAllocateODEDataForThread on every thread before it touches ODE, one dWorldID per case,
 // never shared between cases or threads. One more rule is needed and is enforced here: each
 // world gets its own stepping threading implementation. A world without one steps through

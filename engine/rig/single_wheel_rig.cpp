@@ -1,10 +1,10 @@
 // The dynamic single-wheel testbed (see single_wheel_rig.hpp; RCAST paper §3.2–3.3).
 // Blocks:
 //  [R1] argument and settings checks (all problems in one std::invalid_argument);
-//  [R2] quasi-static sinkage (MODEL.md §3) and the local soil stiffness dF_z/dz there, which
+//  [R2] quasi-static sinkage (docs/model.md §3) and the local soil stiffness dF_z/dz there, which
 //       sizes the vertical damper c = 2 zeta sqrt(k M);
 //  [R3] the ODE world: kinematic carriage, mount on a vertical slider, wheel on a motored hinge;
-//  [R4] the step loop: measured state -> evaluate_wheel_soil (MODEL.md §5, no root finding)
+//  [R4] the step loop: measured state -> evaluate_wheel_soil (docs/model.md §5, no root finding)
 //       -> soil wrench and damper force -> dWorldStep; averages over the final window.
 #include "engine/rig/single_wheel_rig.hpp"
 
@@ -396,7 +396,7 @@ DynamicRigResult run_single_wheel_rig(const tm::WheelGeometry& wheel,
     const double v_y_m_s = dot(velocity, axle);
     const double omega_rad_s = dot(vec_of(dBodyGetAngularVel(wheel_body)), axle);
 
-    // The wheel–soil law at the measured state (no root finding; MODEL.md §5).
+    // The wheel–soil law at the measured state (no root finding; docs/model.md §5).
     tm::ContactState state{};
     state.sinkage_m = sinkage_m;
     state.slip = tm::slip_ratio(v_x_m_s, omega_rad_s * r);
@@ -417,7 +417,7 @@ DynamicRigResult run_single_wheel_rig(const tm::WheelGeometry& wheel,
       window.add(forces, sinkage_m, state.slip, state.slip_angle_rad);
     }
 
-    // Soil wrench at the wheel centre (resultants about the axle, MODEL.md §1): DP along the
+    // Soil wrench at the wheel centre (resultants about the axle, docs/model.md §1): DP along the
     // heading, F_y along the axle, F_z up; the resisting torque T acts as -T about the axle.
     const Vec3 force_in_world{
         forces.drawbar_pull_N * heading.x + forces.lateral_force_N * axle.x,

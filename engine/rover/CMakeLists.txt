@@ -1,5 +1,5 @@
 # engine/rover: chassis description -> one ODE world per rover; wheel–soil contact per wheel
-# (MODEL.md §5). ODE is a private dependency: no public header of this module includes it.
+# (docs/model.md §5). ODE is a private dependency: no public header of this module includes it.
 add_library(roverlab_rover
   chassis.cpp
   builtin_designs.cpp

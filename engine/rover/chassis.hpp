@@ -3,7 +3,7 @@
 //
 // A chassis is a tree of rigid bodies joined by hinges (or welded), with wheels on some of the
 // bodies. Everything is given in the CHASSIS FRAME at the START POSE: x forward, y left, z up
-// (MODEL.md §1 wheel-frame axes for a rover facing +x), every joint angle zero. ode_rover.hpp
+// (docs/model.md §1 wheel-frame axes for a rover facing +x), every joint angle zero. ode_rover.hpp
 // places that frame on the terrain. The start pose is therefore the zero of every joint angle,
 // and joint limits must contain 0.
 //

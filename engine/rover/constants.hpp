@@ -6,15 +6,15 @@
 namespace roverlab::rover {
 
 /// Default fixed step of dWorldStep [s]. dWorldStep (exact Dantzig LCP), not QuickStep
-/// (DESIGN.md "Data flow": QuickStep is not reproducible across parallel worlds). The soil
-/// force is explicit in the step, so the step must resolve (a) the wheel's vertical mode on the
-/// soil, omega_n = sqrt(k / m), k ~ (n + 1/2) W / z: a 40 kg share on 2 cm of sand gives
-/// omega_n ~ 40 rad/s, omega_n dt = 0.08; and (b) the wheel-spin mode under the soil torque,
-/// dT/domega / I_spin, where I_spin includes the motor's reflected rotor inertia N^2 J_r
-/// (MotorSpec). Measured (ExoTeR, es3_sand with K = 4.2 mm, slopes 0/10/15 deg, 10 s drive):
-/// 2 ms reproduces the 1 ms slips to < 1e-9 and the motor work to 0.03 %; 5 ms shifts the level
-/// slip from 0.051 to 0.079. Without the reflected inertia already 2 ms failed (level slip
-/// 0.15): the wheel's bare spin inertia is too small for an explicit soil torque.
+/// (docs/architecture.md "Threads, ODE and HDF5": QuickStep is not reproducible across parallel
+/// worlds). The soil force is explicit in the step, so the step must resolve (a) the wheel's
+/// vertical mode on the soil, omega_n = sqrt(k / m), k ~ (n + 1/2) W / z: a 40 kg share on 2 cm of
+/// sand gives omega_n ~ 40 rad/s, omega_n dt = 0.08; and (b) the wheel-spin mode under the soil
+/// torque, dT/domega / I_spin, where I_spin includes the motor's reflected rotor inertia N^2 J_r
+/// (MotorSpec). Measured (ExoTeR, es3_sand with K = 4.2 mm, slopes 0/10/15 deg, 10 s drive): 2 ms
+/// reproduces the 1 ms slips to < 1e-9 and the motor work to 0.03 %; 5 ms shifts the level slip
+/// from 0.051 to 0.079. Without the reflected inertia already 2 ms failed (level slip 0.15): the
+/// wheel's bare spin inertia is too small for an explicit soil torque.
 /// With the reduced wheel spin (ode_rover.hpp; spin torque implicit) re-measured at 1/2/5 ms,
 /// ExoTeR as above and ExoMars on cloddy at 3.711 m/s^2: 2 ms reproduces 1 ms to 0.05 % in slip,
 /// progress, sinkage and motor work (except the near-stalled 15 deg cases, whose progress

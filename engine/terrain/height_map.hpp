@@ -1,5 +1,6 @@
 // A height map over the base plane: heights along the plane normal on a regular grid of the
-// terrain x–y plane (MODEL.md §1 frame T), bilinear between nodes with its analytic gradient.
+// terrain x–y plane (docs/model.md §1 frame T), bilinear between nodes with its analytic
+// gradient.
 // Pure data plus queries; no allocation after construction.
 #pragma once
 

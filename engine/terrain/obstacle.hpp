@@ -1,6 +1,6 @@
-// Rigid obstacles as data: boxes in the terrain frame T (MODEL.md §1). The collision itself is
-// done by the rover world (ODE geoms, MODEL.md §5 "Rigid obstacles may use ODE collision");
-// this module only describes where the obstacles are.
+// Rigid obstacles as data: boxes in the terrain frame T (docs/model.md §1). The collision
+// itself is done by the rover world (ODE geoms, docs/model.md §5: rigid obstacles use ODE
+// collision); this module only describes where the obstacles are.
 #pragma once
 
 #include <cmath>

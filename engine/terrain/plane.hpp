@@ -1,6 +1,6 @@
 // The base of every terrain: an infinite plane through the world origin, level or inclined by
 // slope_rad with its steepest ascent along the world-horizontal direction heading_rad.
-// Terrain frame T (MODEL.md §1): origin at the world origin, x = steepest ascent (ascent()),
+// Terrain frame T (docs/model.md §1): origin at the world origin, x = steepest ascent (ascent()),
 // y = normal x ascent, z = the plane normal (up). Header-only, no dependencies, so that
 // engine/rover can use it without linking roverlab_terrain.
 #pragma once

@@ -1,4 +1,4 @@
-// The rut/compaction grid (MODEL.md §5): per-cell soil memory over a rectangle of the terrain
+// The rut/compaction grid (docs/model.md §5): per-cell soil memory over a rectangle of the terrain
 // x–y plane, written by the wheels that pass and read by the wheels that follow, so that the
 // middle and rear wheels of a rover meet the ruts of the front wheels.
 //

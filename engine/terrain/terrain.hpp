@@ -1,7 +1,7 @@
-// The terrain a rover world queries (the narrow ChTerrain-like interface of STYLE.md): a base
+// The terrain a rover world queries (a narrow interface, like Chrono's ChTerrain): a base
 // plane (slope), an optional height map over it, an optional rut/compaction grid and rigid
-// obstacles (MODEL.md §5). Frames: world W (z up against gravity) and terrain frame T
-// (MODEL.md §1): origin at the world origin, x = the plane's steepest ascent, y = normal x
+// obstacles (docs/model.md §5). Frames: world W (z up against gravity) and terrain frame T
+// (docs/model.md §1): origin at the world origin, x = the plane's steepest ascent, y = normal x
 // ascent, z = the plane normal. Surface heights are along the plane normal (T z).
 //
 // Each rover world owns its own copy of a Terrain (the rut grid is mutable state); copies share

@@ -8,7 +8,8 @@ add_library(roverlab_terramechanics
 target_include_directories(roverlab_terramechanics PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(roverlab_terramechanics PUBLIC Eigen3::Eigen)
 
-# Purity rule (DESIGN.md, STYLE.md checklist): no ODE, TBB, HDF5 or JSON header in this module.
+# Purity rule (docs/architecture.md "Dependencies"): no ODE, TBB, HDF5 or JSON header in this
+# module.
 file(GLOB _tm_sources ${CMAKE_CURRENT_SOURCE_DIR}/*.hpp ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 foreach(_f ${_tm_sources})
   file(STRINGS ${_f} _bad REGEX "#include *[<\"](ode/|tbb/|oneapi/|hdf5|H5|nlohmann/)")

@@ -15,7 +15,7 @@ namespace roverlab::terramechanics {
 
 namespace {
 
-// --- Model defaults (MODEL.md §2-3), set explicitly on every soil ---------------------------
+// --- Model defaults (docs/model.md §2-3), set explicitly on every soil ------------------
 /// Wong-Reece stress-peak coefficients, used by every source below that states them
 /// (Ishigami 2007 uses the same values).
 constexpr double kDefaultA0 = 0.4;
@@ -44,8 +44,8 @@ SoilParameters base_parameters(double n, double k_c_N_per_m_pow_n_plus_1,
 }
 
 // ============================================================================================
-// RCAST paper (Bauer, Leung, Barfoot, "Development of a dynamic simulation tool for the ExoMars
-// rover"), /work/shared/reference/000_49cd659eb30f9ccb.txt. Units as printed in the tables.
+// RCAST paper: R. Bauer, W. Leung, T. Barfoot, "Development of a dynamic simulation tool for the
+// ExoMars rover", Proc. 8th i-SAIRAS, Munich, 2005. Units as printed in its Tables 2-4.
 // ============================================================================================
 namespace rcast {
 // Table 2 (RCAST slope-climbing simulations): shared values of both soils.
@@ -95,9 +95,9 @@ BuiltinSoil cloddy() {
   return {"cloddy", "Cloddy soil used for RCAST ExoMars slope-climbing simulations",
           "RCAST paper Table 2, column 'Cloddy' (all of rho, n, k_c, k_phi, K, phi, c given). "
           "K = 1.6 cm is used for both K_x and K_y; a0, a1 = model defaults (not given). "
-          "Source: R. Bauer, W. Leung, T. Barfoot, \"Development of a Dynamic Simulation Tool "
-          "for the ExoMars Rover\", i-SAIRAS 2005 (venue as recalled, not printed in the "
-          "stored copy); stored as /work/shared/reference/000_49cd659eb30f9ccb.txt",
+          "Source: R. Bauer, W. Leung, T. Barfoot, "
+          "\"Development of a dynamic simulation tool for the ExoMars rover\", Proc. 8th "
+          "i-SAIRAS, Munich, 2005 (the RCAST paper)",
           soil};
 }
 
@@ -114,10 +114,9 @@ BuiltinSoil mixed_drift_cloddy() {
           "Mixed drift-cloddy soil used for RCAST ExoMars slope-climbing simulations",
           "RCAST paper Table 2, column 'Mixed Drift-Cloddy' (all of rho, n, k_c, k_phi, K, phi, "
           "c given). K = 1.6 cm is used for both K_x and K_y; a0, a1 = model defaults (not "
-          "given). Source: R. Bauer, W. Leung, T. Barfoot, \"Development of a Dynamic "
-          "Simulation Tool for the ExoMars Rover\", "
-          "i-SAIRAS 2005 (venue as recalled, not printed in the stored copy); stored as "
-          "/work/shared/reference/000_49cd659eb30f9ccb.txt",
+          "given). Source: R. Bauer, W. Leung, T. Barfoot, "
+          "\"Development of a dynamic simulation tool for the ExoMars rover\", Proc. 8th "
+          "i-SAIRAS, Munich, 2005 (the RCAST paper)",
           soil};
 }
 
@@ -135,9 +134,8 @@ BuiltinSoil mit_dry_sand_measured() {
           "RCAST paper Table 3 (measured: rho, n, k_c, k_phi, K, phi). Cohesion NOT GIVEN in "
           "Table 3: set to 0 (Table 4 calls it negligible for this dry sand). K used for K_x "
           "and K_y; a0, a1 = model defaults. Source: R. Bauer, W. Leung, T. Barfoot, "
-          "\"Development of a Dynamic Simulation Tool for the ExoMars Rover\", "
-          "i-SAIRAS 2005 (venue as recalled, not printed in the stored copy); stored as "
-          "/work/shared/reference/000_49cd659eb30f9ccb.txt",
+          "\"Development of a dynamic simulation tool for the ExoMars rover\", Proc. 8th "
+          "i-SAIRAS, Munich, 2005 (the RCAST paper)",
           soil};
 }
 
@@ -161,24 +159,24 @@ BuiltinSoil mit_dry_sand_tuned() {
           "RCAST paper Table 4 (tuned: rho, n, k_c, k_phi, K, c = 0, phi, b = 4000 N s/m, "
           "c_B = 1500 N/cm^3, slippery 0.35, grip 1.1 -> adhesion limit min = 0.35, shear "
           "offset 0.16 cm, rolling resistance correction 0.05, compaction capability 2.3). K "
-          "used for K_x and K_y; a0, a1 = model defaults. Source: R. Bauer, W. Leung, "
-          "T. Barfoot, \"Development of a Dynamic Simulation Tool for the ExoMars Rover\", "
-          "i-SAIRAS 2005 (venue as recalled, not printed in the stored copy); stored as "
-          "/work/shared/reference/000_49cd659eb30f9ccb.txt",
+          "used for K_x and K_y; a0, a1 = model defaults. Source: R. Bauer, W. Leung, T. Barfoot, "
+          "\"Development of a dynamic simulation tool for the ExoMars rover\", Proc. 8th "
+          "i-SAIRAS, Munich, 2005 (the RCAST paper)",
           soil};
 }
 
 // ============================================================================================
-// CMU single-wheel testbed sand: /work/shared/data/cmu_sandbox_plate_bekker_fits.csv, row
+// CMU single-wheel testbed sand: data/cmu_smooth_wheel/cmu_sandbox_plate_bekker_fits.csv, row
 // "bekker_all_plates_b=plate_radius, all 9 plate tests, large" (already SI in the file).
 // ============================================================================================
 namespace cmu {
 constexpr double kSinkageExponent = 1.328;
 constexpr double kKc_N_per_m_pow_n_plus_1 = -172281.0;
 constexpr double kKphi_N_per_m_pow_n_plus_2 = 9373028.0;
-/// data/README.md: bulk density 1.33 g/cm^3.
+/// data/cmu_smooth_wheel/SOURCE.md: bulk density 1.33 g/cm^3.
 constexpr double kDensity_g_per_cm3 = 1.33;
-/// data/README.md: angle of repose 29 deg; used as the STARTING friction angle (uncalibrated).
+/// data/cmu_smooth_wheel/SOURCE.md: angle of repose 29 deg; used as the STARTING friction angle
+/// (uncalibrated).
 constexpr double kAngleOfRepose_deg = 29.0;
 /// ASSUMED: no shear test of this sand exists; starting K borrowed from the measured dry sand
 /// of the RCAST paper's Table 3 (MIT testbed, direct shear), 1.5 cm. To be calibrated.
@@ -195,9 +193,10 @@ BuiltinSoil cmu_sand() {
           "CMU single-wheel testbed dry sand (K10-mini wheel tests); pressure-sinkage from the "
           "large-sandbox plate tests, SHEAR PARAMETERS UNCALIBRATED starting values",
           "n, k_c, k_phi: Bekker fit over all 9 large-sandbox plate tests with b = plate radius "
-          "(cmu_sandbox_plate_bekker_fits.csv; raw data: GitHub robomechanics/3d-terramechanics, "
-          "C. Pavlov & A. M. Johnson, Carnegie Mellon University; k_c < 0 is the fit's value). "
-          "Density 1.33 g/cm^3 and angle of repose 29 deg from /work/shared/data/README.md. "
+          "(data/cmu_smooth_wheel/cmu_sandbox_plate_bekker_fits.csv; raw data: GitHub "
+          "robomechanics/3d-terramechanics, C. Pavlov & A. M. Johnson, Carnegie Mellon "
+          "University; k_c < 0 is the fit's value). Density 1.33 g/cm^3 and angle of repose "
+          "29 deg as stated with the data (data/cmu_smooth_wheel/SOURCE.md). "
           "UNCALIBRATED: phi = angle of repose as a starting value; c = 0 ASSUMED (dry sand); "
           "K = 1.5 cm ASSUMED (RCAST Table 3 dry sand, used for K_x and K_y). The calibrated "
           "shear set belongs in the CMU example study file (studies/examples), not here.",

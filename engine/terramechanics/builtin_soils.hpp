@@ -1,4 +1,4 @@
-// Built-in soil sets (MODEL.md §6): the RCAST paper's Tables 2-4, the CMU testbed sand from
+// Built-in soil sets (docs/model.md §6): the RCAST paper's Tables 2-4, the CMU testbed sand from
 // its plate tests, the ESA ES-3 sand (assumed analogue set) and classic literature sets.
 //
 // Every value is SI, converted from the source's units through units.hpp. Each set carries its

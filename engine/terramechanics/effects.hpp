@@ -1,6 +1,6 @@
-// The switchable effects beyond the Wong–Reece baseline (MODEL.md §4). Every effect is off by
-// default; each carries only its model-form parameters (soil- and wheel-dependent values live
-// in SoilParameters and WheelGeometry). The ids are the names users and the diagnosis see.
+// The switchable effects beyond the Wong–Reece baseline (docs/model.md §4). Every effect is off by
+// default; each carries only its model-form parameters (soil- and wheel-dependent values live in
+// SoilParameters and WheelGeometry). The ids are the names users and the diagnosis see.
 #pragma once
 
 #include <array>
@@ -9,7 +9,7 @@
 
 namespace roverlab::terramechanics {
 
-/// Effect identifiers, fixed by DESIGN.md / MODEL.md §4.
+/// Effect identifiers, fixed by docs/model.md §4.
 enum class EffectId {
   grousers,
   slip_sinkage,

@@ -1,5 +1,5 @@
 // Quasi-static single wheel: the sinkage at which the soil carries the vertical load,
-// F_z(z) = W (MODEL.md §3), by a bracketing root finder (Brent 1973, "Algorithms for
+// F_z(z) = W (docs/model.md §3), by a bracketing root finder (Brent 1973, "Algorithms for
 // Minimization without Derivatives", ch. 4) with the tolerances of constants.hpp.
 #pragma once
 

@@ -2,7 +2,7 @@
 //
 // Pressure–sinkage: Bekker (RCAST paper Eq. 1). Shear strength: Mohr–Coulomb (Eq. 2) with the
 // AS2TM adhesion limit (Eq. 3, minimum of the two). Shear–displacement: Janosi–Hanamoto (Eq. 4).
-// Stress-peak coefficients a0, a1 and rebound ratio: Wong & Reece (1967), as in MODEL.md §3.
+// Stress-peak coefficients a0, a1 and rebound ratio: Wong & Reece (1967), as in docs/model.md §3.
 // Conversions from literature units (N/cm^(n+1), kPa, degrees, cm) live in units.hpp only.
 #pragma once
 
@@ -10,7 +10,7 @@
 
 namespace roverlab::terramechanics {
 
-/// One soil, every field SI. Defaults are the documented model defaults (MODEL.md §2–3);
+/// One soil, every field SI. Defaults are the documented model defaults (docs/model.md §2–3);
 /// fields without a physical default are NaN so that a forgotten value cannot pass unnoticed.
 struct SoilParameters {
   static constexpr double kUnset = std::numeric_limits<double>::quiet_NaN();

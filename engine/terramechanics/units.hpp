@@ -1,6 +1,6 @@
 // Unit conversions at the input boundary: literature units -> SI.
 //
-// MODEL.md §1: the engine is SI everywhere (m, kg, s, N, Pa, rad; Bekker k_c in N/m^(n+1),
+// docs/model.md §1: the engine is SI everywhere (m, kg, s, N, Pa, rad; Bekker k_c in N/m^(n+1),
 // k_phi in N/m^(n+2)). Literature soil tables use cm, N/cm^(n+1), kN/m^(n+1), kPa, N/cm^2,
 // g/cm^3 and degrees. This header is the ONE place where such values become SI; every built-in
 // soil (builtin_soils.cpp) and every input reader converts through these functions, never

@@ -2,7 +2,8 @@
 //
 // Baseline: Wong & Reece (1967) normal stress with the Bekker pressure–sinkage law (RCAST paper
 // Eq. 1), Janosi–Hanamoto shear (Eq. 4) with the AS2TM strength min(c + sigma tan phi, mu sigma)
-// (Eqs. 2–3), exactly as MODEL.md §3. Effects of MODEL.md §4 switch on through EffectSet.
+// (Eqs. 2–3), exactly as docs/model.md §3. Effects of docs/model.md §4 switch on through
+// EffectSet.
 // The function is pure and allocation-free: no ODE, TBB, HDF5 or JSON; see README.md for every
 // equation with its source.
 #pragma once
@@ -14,11 +15,11 @@
 
 namespace roverlab::terramechanics {
 
-/// Kinematic and geometric state of one wheel in contact (MODEL.md §1 conventions).
+/// Kinematic and geometric state of one wheel in contact (docs/model.md §1 conventions).
 struct ContactState {
   /// Sinkage z [m] >= 0: depth of the lowest rim point below the local soil surface.
   double sinkage_m = 0.0;
-  /// Slip ratio s [-] in [-1, 1] (driving form for s >= 0, skid form below; MODEL.md §1).
+  /// Slip ratio s [-] in [-1, 1] (driving form for s >= 0, skid form below; docs/model.md §1).
   double slip = 0.0;
   /// Slip angle beta = atan2(v_y, v_x) [rad], |beta| < pi/2.
   double slip_angle_rad = 0.0;
@@ -94,7 +95,7 @@ struct WheelSoilForces {
 [[nodiscard]] SoilMemory memory_after_pass(const SoilMemory& before, double sinkage_m,
                                            const MultipassEffect& multipass);
 
-/// Slip ratio from carrier speed v_x [m/s] and rim speed omega r [m/s] (MODEL.md §1, paper
+/// Slip ratio from carrier speed v_x [m/s] and rim speed omega r [m/s] (docs/model.md §1, paper
 /// Eq. 5 in the ISTVS driving/skid form). Both zero gives 0. Result in [-1, 1] for v_x >= 0.
 [[nodiscard]] double slip_ratio(double carrier_speed_m_s, double rim_speed_m_s);
 

@@ -179,7 +179,8 @@ Json SingleWheelStudy::resolved() const {
 
 const std::vector<ColumnInfo>& SingleWheelStudy::parameter_columns() const {
   static const std::vector<ColumnInfo> columns = {
-      {"slip", "-", "commanded slip ratio (MODEL.md §1: driving form s >= 0, skid form s < 0)"},
+      {"slip", "-",
+       "commanded slip ratio (docs/model.md §1: driving form s >= 0, skid form s < 0)"},
       {"slip_angle_deg", "deg", "slip angle beta = atan2(v_y, v_x) of the carrier velocity"},
       {"pass", "-", "pass number of the wheel over its own rut (1 = virgin soil)"},
       {"vertical_load_N", "N", "vertical load W carried by the wheel"}};

@@ -1,6 +1,6 @@
 // The single-wheel testbed study (RCAST paper §3–4): one wheel, one soil, one vertical load,
 // a list of slips (driving and skid), slip angles and passes; each (slip angle, slip, pass) is
-// one case. Modes: quasi_static (force balance F_z = W per point, MODEL.md §3) and dynamic
+// one case. Modes: quasi_static (force balance F_z = W per point, docs/model.md §3) and dynamic
 // (an ODE wheel on a carriage carrying the load, driven at the commanded slip until steady,
 // the last seconds averaged as the paper's testbed did; engine/rig).
 #pragma once

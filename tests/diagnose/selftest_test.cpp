@@ -1,4 +1,4 @@
-// The diagnosis self-test (issue 5 item 7): on synthetic data with one effect withheld, the
+// The diagnosis self-test: on synthetic data with one effect withheld, the
 // right effect in >= 90 % of runs, held-out shrink >= 50 % when right, and the no-effect
 // control answered "none" in >= 90 % of runs. The full matrix runs here (label validation);
 // `roverlab diagnose --selftest` prints the same matrix.

@@ -1,4 +1,4 @@
-// Rover validation (issue 3 item 8), each test printing its numbers:
+// Rover validation against the RCAST paper and measured data, each test printing its numbers:
 //
 //  - RigidHighFrictionSlope: on a 20 deg slope of practically rigid, high-friction "soil"
 //    (k_phi 1e9, c 10 kPa, phi 45 deg, K 0.1 mm)

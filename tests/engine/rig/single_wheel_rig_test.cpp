@@ -1,7 +1,7 @@
 // Tests of the dynamic single-wheel testbed (engine/rig/single_wheel_rig.hpp, RCAST paper §3).
 //
-// Cross-check (STYLE.md): at steady state the carriage rig must reproduce the quasi-static
-// single wheel (MODEL.md §3), since the slider leaves the load free to find F_z = W and the
+// Cross-check: at steady state the carriage rig must reproduce the quasi-static
+// single wheel (docs/model.md §3), since the slider leaves the load free to find F_z = W and the
 // carriage and motor impose the slip. Plus: vertical balance, the direction of DP in skid and
 // of F_y with slip angle, determinism (twice, and on two threads at once), rejected input,
 // and the recorded failures (no equilibrium, sinkage beyond the axle).

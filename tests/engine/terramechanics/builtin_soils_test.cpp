@@ -7,7 +7,9 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <filesystem>
 #include <numbers>
+#include <regex>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -21,7 +23,7 @@ namespace {
 // Expected values below are computed independently of units.cpp (powers of ten written out);
 // they agree with the built-in values to rounding, 1e-12 relative leaves ~1e4 ulps.
 constexpr double kConversionRelativeTolerance = 1e-12;
-// Rover wheel widths for which k_c/b + k_phi must be positive (MODEL.md §2) [m].
+// Rover wheel widths for which k_c/b + k_phi must be positive (docs/model.md §2) [m].
 constexpr double kNarrowestWheelWidth_m = 0.05;
 constexpr double kWheelWidthStep_m = 0.01;
 constexpr int kWheelWidthCount = 26;  // 0.05, 0.06, ..., 0.30 m
@@ -106,6 +108,28 @@ TEST(BuiltinSoils, NamesAreUniqueIdentifiersWithSources) {
     EXPECT_FALSE(soil.description.empty()) << soil.name;
     EXPECT_FALSE(soil.source.empty()) << soil.name;
   }
+}
+
+// `roverlab soils` prints these texts: they cite sources bibliographically or by a file of this
+// repository, never by a path of some machine. A path is a '/' that starts a word (a unit such
+// as N/cm^3 has the '/' inside the word); a repository file is a relative name with an extension.
+TEST(BuiltinSoils, SourcesNameNoAbsolutePathAndOnlyFilesOfTheRepository) {
+  const std::regex absolute_path(R"((^|[\s("'`])/[A-Za-z])");
+  const std::regex repository_file(R"([A-Za-z0-9_]+(/[A-Za-z0-9_.-]+)+\.(csv|md|json|hpp|cpp))");
+  int files_named = 0;
+  for (const BuiltinSoil& soil : builtin_soils()) {
+    for (const std::string_view view : {soil.description, soil.source}) {
+      const std::string text(view);
+      EXPECT_FALSE(std::regex_search(text, absolute_path)) << soil.name << ": " << text;
+      for (auto it = std::sregex_iterator(text.begin(), text.end(), repository_file);
+           it != std::sregex_iterator(); ++it) {
+        ++files_named;
+        const std::filesystem::path file = std::filesystem::path(ROVERLAB_SOURCE_DIR) / it->str();
+        EXPECT_TRUE(std::filesystem::is_regular_file(file)) << soil.name << " names " << it->str();
+      }
+    }
+  }
+  EXPECT_GT(files_named, 0) << "cmu_sand names its data file";
 }
 
 TEST(BuiltinSoils, OrderIsStable) {
@@ -194,13 +218,13 @@ TEST(BuiltinSoils, OnlyTheTunedTable4SetCarriesAs2tmExtras) {
 }
 
 TEST(BuiltinSoils, CmuSandUsesTheLargeSandboxPlateFitExactly) {
-  // /work/shared/data/cmu_sandbox_plate_bekker_fits.csv, row
+  // data/cmu_smooth_wheel/cmu_sandbox_plate_bekker_fits.csv, row
   // "bekker_all_plates_b=plate_radius,all 9 plate tests,large": n, kc, kphi (SI in the file).
   const SoilParameters& p = soil_named("cmu_sand").parameters;
   EXPECT_EQ(p.n, 1.328);
   EXPECT_EQ(p.k_c, -172281.0);
   EXPECT_EQ(p.k_phi, 9373028.0);
-  // /work/shared/data/README.md: bulk density 1.33 g/cm^3, angle of repose 29 deg (start).
+  // data/cmu_smooth_wheel/SOURCE.md: bulk density 1.33 g/cm^3, angle of repose 29 deg (start).
   expect_relative(p.density_kg_m3, 1330.0, "rho");
   expect_relative(p.friction_angle_rad, degrees(29.0), "phi = angle of repose");
   EXPECT_EQ(p.cohesion_Pa, 0.0);

@@ -1,5 +1,5 @@
-// Quasi-static single wheel (MODEL.md §3): the bracketing solve of F_z(z) = W — force balance
-// at the solution, monotone sinkage in load, the no-equilibrium case, its cost, tiny loads.
+// Quasi-static single wheel (docs/model.md §3): the bracketing solve of F_z(z) = W — force
+// balance at the solution, monotone sinkage in load, the no-equilibrium case, its cost, tiny loads.
 #include <gtest/gtest.h>
 
 #include <cmath>

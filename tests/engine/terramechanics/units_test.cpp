@@ -1,4 +1,4 @@
-// Tests of engine/terramechanics/units.hpp: literature units -> SI (MODEL.md §1).
+// Tests of engine/terramechanics/units.hpp: literature units -> SI (docs/model.md §1).
 #include "engine/terramechanics/units.hpp"
 
 #include <gtest/gtest.h>
@@ -24,7 +24,7 @@ double relative_error(double value, double expected) {
 }
 
 TEST(BekkerModuli, KcFromNPerCmScalesBy100PowNPlus1) {
-  // MODEL.md §1 example: 0.65 N/cm^(n+1) with n = 1.1 is 0.65 * 100^2.1 = 0.65 * 10^4.2.
+  // docs/model.md §1 example: 0.65 N/cm^(n+1) with n = 1.1 is 0.65 * 100^2.1 = 0.65 * 10^4.2.
   const double k_c = bekker_kc_from_N_per_cm(0.65, 1.1);
   EXPECT_LT(relative_error(k_c, 0.65 * std::pow(10.0, 4.2)), kPowerLawRelativeTolerance);
   // Independent decimal value: 0.65 * 10^4.2 = 10301.805750997...

@@ -1,6 +1,6 @@
-// Baseline wheel–soil law (MODEL.md §1, §3; Wong & Reece 1967 with Janosi–Hanamoto shear):
+// Baseline wheel–soil law (docs/model.md §1, §3; Wong & Reece 1967 with Janosi–Hanamoto shear):
 // closed-form and limit checks, symmetry, direction and sign of the forces, and the slip-ratio
-// definitions of MODEL.md §1.
+// definitions of docs/model.md §1.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -133,7 +133,7 @@ TEST(WheelSoilBaseline, WithoutShearDrawbarPullIsMinusCompactionResistance) {
 }
 
 // Closed form at n = 1 without shear. sigma = k r (cos theta_eq - cos theta_f) with
-// theta_eq = theta in front of theta_m and theta_eq = A + B theta behind it (MODEL.md §3:
+// theta_eq = theta in front of theta_m and theta_eq = A + B theta behind it (docs/model.md §3:
 // B = -(theta_f - theta_m)/(theta_m - theta_r), A = theta_f - B theta_r). Then
 //   F_z = r^2 b k [ ∫_{theta_m}^{theta_f} (cos^2 t - cos t_f cos t) dt
 //                 + ∫_{theta_r}^{theta_m} (cos(A + B t) cos t - cos t_f cos t) dt ]
@@ -265,8 +265,8 @@ TEST(WheelSoilBaseline, NormalForceIncreasesWithSinkage) {
 
 // DP < 0 in skid. T < 0 wherever j_x <= 0 on the whole arc, i.e. (1 - s) cos(theta_f) >= 1
 // (then dj_x/dtheta = r((1 - s) cos theta - 1) >= 0 and j_x(theta_f) = 0). Outside that (a
-// mild skid at a deep sinkage, e.g. s = -0.3 at z = r/2) MODEL.md §3 puts j_x > 0 near the entry
-// and the torque may stay positive: that is the model, not checked here.
+// mild skid at a deep sinkage, e.g. s = -0.3 at z = r/2) docs/model.md §3 puts j_x > 0 near
+// the entry and the torque may stay positive: that is the model, not checked here.
 TEST(WheelSoilBaseline, SkidGivesNegativeDrawbarPullAndTorque) {
   const WheelGeometry wheel = smooth_wheel();
   int torque_points = 0;
@@ -283,7 +283,7 @@ TEST(WheelSoilBaseline, SkidGivesNegativeDrawbarPullAndTorque) {
   EXPECT_GE(torque_points, 8);  // the torque sign is checked on a real part of the grid
 }
 
-// --- slip ratio (MODEL.md §1) -------------------------------------------------------------
+// --- slip ratio (docs/model.md §1) -------------------------------------------------------------
 
 TEST(WheelSoilBaseline, SlipRatioFollowsModelDefinitions) {
   // Driving, s = 0.5: the carrier moves at half the rim speed, v = 0.5 omega r.

@@ -1,6 +1,6 @@
-// Cross-check of the wheel–soil quadrature (MODEL.md §3): the engine's fixed-node
+// Cross-check of the wheel–soil quadrature (docs/model.md §3): the engine's fixed-node
 // Gauss–Legendre rule against an independent composite-Simpson reference written here straight
-// from the MODEL.md §3 formulas (no engine internals), for the baseline model (no effects).
+// from the docs/model.md §3 formulas (no engine internals), for the baseline model (no effects).
 //
 // The reference integrates over [theta_r, theta_f] with a uniform composite Simpson rule of
 // kReferenceIntervals intervals; the reference is itself checked against twice the intervals.
@@ -34,7 +34,7 @@ using test::lunar_like_soil;
 using test::table4_sand_rho1600;
 using test::wheel_of;
 
-// MODEL.md §3 target: the default rule agrees with a converged reference to 0.1 %.
+// docs/model.md §3 target: the default rule agrees with a converged reference to 0.1 %.
 constexpr double kDefaultRuleRelativeTolerance = 1e-3;
 // Simpson intervals of the reference and of its own convergence check. The uniform composite
 // Simpson rule converges only like h^(1+n) on the (theta_f - theta)^n endpoint behaviour of the
@@ -43,7 +43,7 @@ constexpr double kDefaultRuleRelativeTolerance = 1e-3;
 // < 1e-5 on every grid point, so 16000 is the reference (cost: ~0.5 s for the whole grid).
 constexpr int kReferenceIntervals = 16000;
 constexpr int kCheckIntervals = 8000;
-// MODEL.md §3's suggested pair: reported for all soils, asserted to 1e-5 only for the n >= 1
+// docs/model.md §3's suggested pair: reported for all soils, asserted to 1e-5 only for the n >= 1
 // soils, where the endpoint behaviour is mild enough for it.
 constexpr int kModelReferenceIntervals = 4000;
 constexpr int kModelCoarseIntervals = 2000;
@@ -89,7 +89,7 @@ struct Integrals {
   double torque_Nm = 0.0;
 };
 
-// MODEL.md §3, written out independently of the engine, integrated by composite Simpson with
+// docs/model.md §3, written out independently of the engine, integrated by composite Simpson with
 // `intervals` (even) uniform intervals on [theta_r, theta_f].
 Integrals simpson_reference(const WheelGeometry& wheel, const SoilParameters& soil,
                             double sinkage_m, double slip, int intervals) {

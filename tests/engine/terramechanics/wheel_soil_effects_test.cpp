@@ -1,4 +1,4 @@
-// The switchable effects of MODEL.md §4, each against the baseline: (a) its limit (parameter
+// The switchable effects of docs/model.md §4, each against the baseline: (a) its limit (parameter
 // -> 0 gives the baseline exactly, same inputs, EXPECT_EQ on doubles), (b) its direction, and
 // (c) continuity of every force in slip across s = 0 and in slip angle across beta = 0.
 //
@@ -208,7 +208,7 @@ TEST(WheelSoilEffectsLimit, MultipassWithoutRetentionRestoresVirginSoil) {
   }
 }
 
-// MODEL.md §4: "Each effect is off unless the model configuration switches it on." With
+// docs/model.md §4: "Each effect is off unless the model configuration switches it on." With
 // multipass off, a non-virgin SoilMemory still changes the forces today (wheel_soil.cpp applies
 // the memory in normal_stress_Pa without looking at effects.multipass.enabled). Disabled until
 // the lead decides whether the switch or the caller owns this; run with
@@ -228,7 +228,7 @@ TEST(WheelSoilEffectsLimit, MultipassOffIgnoresSoilMemory) {
 
 // --- (b) direction -------------------------------------------------------------------------
 
-// MODEL.md §4: more grousers -> more DP at s = 0.3 (quasi-static, 60 N), for the test wheel's
+// docs/model.md §4: more grousers -> more DP at s = 0.3 (quasi-static, 60 N), for the test wheel's
 // 10 mm grousers and for 5 mm ones.
 TEST(WheelSoilEffectsDirection, MoreGrousersGiveMoreDrawbarPull) {
   const SoilParameters soil = table4_sand();
