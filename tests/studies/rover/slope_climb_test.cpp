@@ -87,7 +87,8 @@ TEST(SlopeClimb, SlipRisesWithSlopeExoterOnEs3Sand) {
   const auto study = parse_slope_climb(exoter_study(slopes), "test.json");
   std::vector<double> wall;
   const std::vector<CaseOutcome> out = run_all(*study, 2, &wall);
-  // ExoTeR measured average slip, normal driving (data/exoter_wheel_walking_gradeability.csv).
+  // ExoTeR measured average slip, normal driving
+  // (data/exoter/exoter_wheel_walking_gradeability.csv).
   const std::vector<std::pair<double, double>> measured{{0, 0.05}, {10, 0.336}, {15, 0.688},
                                                         {20, 0.894}};
   for (std::size_t i = 0; i < out.size(); ++i) {
