@@ -18,7 +18,8 @@ function(roverlab_add_test name)
   endif()
 endfunction()
 
-foreach(dir common engine/terramechanics engine/rig engine/terrain engine/rover engine/locomotion results_schema optimize studies sweep diagnose app validation)
+foreach(dir common engine/terramechanics engine/rig engine/terrain engine/rover engine/locomotion
+            results_schema optimize studies sweep diagnose app validation docs)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -40,7 +40,7 @@ fs::path test_output_root() {
 ResultsHeader sample_header() {
   ResultsHeader header;
   header.study_type = "single_wheel";
-  header.input_path = "studies/examples/single_wheel.json";
+  header.input_path = "studies/examples/single_wheel_table4.json";
   header.input_json = "{\n  \"study\": \"single_wheel\",\n  \"soil\": \"GRC-1\"\n}\n";
   header.resolved_json = R"({"study":"single_wheel","wheel":{"radius_m":0.25,"width_m":0.15}})";
   header.parameter_columns = {{"slip", "-", "longitudinal slip ratio"},
