@@ -30,9 +30,9 @@ from pathlib import Path
 # Files the rules do not apply to, each with the reason.
 EXCLUDED = {
     # A frozen results file of schema version 1, the input of the reader's compatibility test
-    # (tests/data/results/README.md). Its /input group stores the study and soil texts of the
-    # build that wrote it, with a path of that machine. It is test data: rewriting it would
-    # change the file the test is meant to read unchanged.
+    # (tests/data/results/README.md). It stores the column descriptions of the build that wrote
+    # it, one of which cites a design note of that time ("MODEL.md"). It is test data: rewriting
+    # it would change the file the test is meant to read unchanged.
     "tests/data/results/v1_default_study.h5",
     # This checker spells out the patterns it looks for.
     "tests/docs/check_references.py",
@@ -187,7 +187,8 @@ def self_test():
         _, failures, allowed, stale = check_tree(root, set(), {"docs/good.md"})
         found = sorted((name, line, rule) for name, line, rule, _ in failures)
         expected = sorted([
-            ("docs/bad.md", 1, "outside-path"), ("docs/bad.md", 2, "outside-path"), ("docs/bad.md", 2, "outside-path"),
+            ("docs/bad.md", 1, "outside-path"),
+            ("docs/bad.md", 2, "outside-path"), ("docs/bad.md", 2, "outside-path"),
             ("docs/bad.md", 3, "outside-path"),
             ("docs/bad.md", 4, "foreign-doc"), ("docs/bad.md", 5, "foreign-doc"),
             ("docs/bad.md", 6, "foreign-doc"), ("docs/bad.md", 6, "foreign-doc"),
