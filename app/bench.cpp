@@ -217,7 +217,7 @@ int bench_command(const BenchOptions& options, std::ostream& out) {
         settings.rigid_joints.push_back(bench_chassis.joints[static_cast<std::size_t>(j)].name);
       }
     }
-    rover::OdeRover rover_model(bench_chassis, soil, tm::EffectSet{}, rover::PlaneTerrain{},
+    rover::OdeRover rover_model(bench_chassis, soil, tm::EffectSet{}, terrain::Plane{},
                                 settings);
     constexpr double kBenchRoverSpeed_m_s = 0.05;
     rover_model.set_role_velocity(rover::JointRole::drive,

@@ -3,6 +3,10 @@
 add_library(roverlab_rover
   chassis.cpp
   builtin_designs.cpp
+  topology.cpp
+  wheel_contact.cpp
+  actuator.cpp
+  rover_model.cpp
   ode_rover.cpp)
 target_include_directories(roverlab_rover PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(roverlab_rover

@@ -74,6 +74,10 @@ inline constexpr int kSpinSlopeMaxAgeSteps = 10;
 inline constexpr double kSpinSlopeSlipChange = 0.01;
 inline constexpr double kSpinSlopeSinkageChange = 0.02;
 
+/// Shortest footprint recorded in the rut grid [m] (wheel_contact.hpp footprint_length_m):
+/// 0.1 mm keeps a touching wheel's footprint non-degenerate for the grid's cell coverage.
+inline constexpr double kMinFootprintLength_m = 1.0e-4;
+
 /// Below this |a x (p - c)| tangential length [m] an obstacle contact of a reduced wheel lies on
 /// the axle line (no rolling direction): it gets isotropic Coulomb friction. 1e-6 m = 1 um.
 inline constexpr double kRollingDirectionMin_m = 1.0e-6;

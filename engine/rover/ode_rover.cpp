@@ -1,11 +1,13 @@
-// A rover in one ODE world with the wheel–soil law on every wheel (see ode_rover.hpp;
-// MODEL.md §1 frames, §5 the wheel inside the rover).
+// A rover in one ODE world: the glue between the rover model (rover_model.hpp), the pure
+// pieces (topology.hpp, wheel_contact.hpp, actuator.hpp) and ODE 0.16. See ode_rover.hpp.
 // Blocks:
-//  [O1] checks of the inputs (all problems in one std::invalid_argument);
-//  [O2] the world: placement on the plane, bodies with their CAD mass properties, joints,
-//       limits, motors;
-//  [O3] per-wheel contact: state from ODE -> evaluate_wheel_soil -> wrench on the wheel body;
-//  [O4] the step: contacts, differentials, dWorldStep, finite-state check, failure record.
+//  [O1] checks of the case's inputs (terrain, placement);
+//  [O2] the world: placement on the terrain, ODE bodies with the combined mass properties,
+//       hinges, motors, the angular motors of reduced wheels;
+//  [O3] per-wheel contact: state from ODE -> wheel_kinematics -> evaluate_wheel_soil ->
+//       wrench on the wheel's ODE body (and spin);
+//  [O4] rigid obstacles and static friction as ODE contact joints;
+//  [O5] the step: contacts, differentials, actuators, dWorldStep, spins, accounts.
 #include "engine/rover/ode_rover.hpp"
 
 #include <ode/ode.h>
@@ -22,7 +24,8 @@
 
 #include "common/json_fields.hpp"
 #include "engine/rig/ode_runtime.hpp"
-#include "engine/terramechanics/quadrature.hpp"
+#include "engine/rover/actuator.hpp"
+#include "engine/rover/wheel_contact.hpp"
 
 namespace roverlab::rover {
 namespace tm = roverlab::terramechanics;
@@ -45,6 +48,77 @@ bool all_finite(const dReal* v, int count) {
   return true;
 }
 
+// [O1] Everything about the case that would make the world meaningless, one message each.
+std::vector<std::string> case_input_errors(const terrain::Terrain& ground,
+                                           const RoverPlacement& placement) {
+  std::vector<std::string> errors;
+  const terrain::Plane& plane = ground.plane();
+  if (!(plane.slope_rad >= 0.0 && plane.slope_rad < 0.5 * std::numbers::pi) ||
+      !std::isfinite(plane.heading_rad)) {
+    errors.push_back("terrain: expected slope_rad in [0, pi/2) and a finite heading_rad, found " +
+                     text(plane.slope_rad) + ", " + text(plane.heading_rad));
+  }
+  for (const std::string& e : ground.features().validate()) errors.push_back("terrain: " + e);
+  if (!(placement.clearance_m >= 0.0) || !std::isfinite(placement.x_m) ||
+      !std::isfinite(placement.y_m) || !std::isfinite(placement.yaw_rad)) {
+    errors.push_back("placement: expected finite x_m, y_m, yaw_rad and clearance_m >= 0");
+  }
+  return errors;
+}
+
+void throw_if_any(const std::vector<std::string>& errors) {
+  if (errors.empty()) return;
+  std::string message = "OdeRover: invalid input:";
+  for (const std::string& e : errors) message += "\n  " + e;
+  throw std::invalid_argument(message);
+}
+
+// The model of the all-in-one constructor, after checking the model's and the case's inputs
+// together (every problem in one message).
+std::shared_ptr<const RoverModel> checked_model(const ChassisSpec& chassis,
+                                                const tm::SoilParameters& soil,
+                                                const tm::EffectSet& effects,
+                                                const terrain::Terrain& ground,
+                                                const RoverSettings& settings,
+                                                const RoverPlacement& placement) {
+  std::vector<std::string> errors = RoverModel::input_errors(chassis, soil, settings);
+  for (std::string& e : case_input_errors(ground, placement)) errors.push_back(std::move(e));
+  throw_if_any(errors);
+  return std::make_shared<const RoverModel>(chassis, soil, effects, settings);
+}
+
+// The chassis frame on the terrain: chassis axes = terrain axes (x ascent, y = n × x, z = n)
+// turned by yaw about n, lifted so that the lowest rim point is clearance_m above the surface
+// at the placement point.
+struct Placement {
+  Matrix3d rotation;
+  Quaterniond q;
+  Vector3d offset;
+  [[nodiscard]] Vector3d to_world(const Vec3& p) const { return rotation * eig(p) + offset; }
+};
+
+Placement place(const terrain::Terrain& ground, const RoverPlacement& placement,
+                double lowest_rim_z_m) {
+  double n_raw[3];
+  double a_raw[3];
+  ground.plane().normal(n_raw);
+  ground.plane().ascent(a_raw);
+  const Vector3d normal = eig(n_raw);
+  const Vector3d ascent = eig(a_raw);
+  Matrix3d terrain_axes;
+  terrain_axes.col(0) = ascent;
+  terrain_axes.col(1) = normal.cross(ascent);
+  terrain_axes.col(2) = normal;
+  Placement out;
+  out.rotation =
+      terrain_axes * Eigen::AngleAxisd(placement.yaw_rad, Vector3d::UnitZ()).toRotationMatrix();
+  out.q = Quaterniond(out.rotation);
+  const double ground_m = ground.surface(placement.x_m, placement.y_m).height_m;
+  out.offset = placement.x_m * ascent + placement.y_m * terrain_axes.col(1) +
+               (ground_m + placement.clearance_m - lowest_rim_z_m) * normal;
+  return out;
+}
+
 }  // namespace
 
 std::string_view to_string(RoverStatus status) {
@@ -57,69 +131,47 @@ std::string_view to_string(RoverStatus status) {
   return "unknown";
 }
 
-std::vector<std::string> RoverSettings::validate() const {
-  std::vector<std::string> errors;
-  if (!(time_step_s > 0.0) || !std::isfinite(time_step_s)) {
-    errors.push_back("time_step_s: expected a finite step > 0 s, found " + text(time_step_s));
-  }
-  if (!(gravity_m_s2 >= 0.0) || !std::isfinite(gravity_m_s2)) {
-    errors.push_back("gravity_m_s2: expected a finite value >= 0 m/s^2, found " +
-                     text(gravity_m_s2));
-  }
-  if (!(settling_damping_ratio >= 0.0) || !std::isfinite(settling_damping_ratio)) {
-    errors.push_back("settling_damping_ratio: expected a finite fraction >= 0, found " +
-                     text(settling_damping_ratio));
-  }
-  if (spin_slope_max_age_steps < 1) {
-    errors.push_back("spin_slope_max_age_steps: expected >= 1, found " +
-                     std::to_string(spin_slope_max_age_steps));
-  }
-  if (nodes_per_region < 2 || nodes_per_region > tm::GaussLegendreRule::kMaxNodes) {
-    errors.push_back("nodes_per_region: expected a whole number in [2, " +
-                     std::to_string(tm::GaussLegendreRule::kMaxNodes) + "], found " +
-                     std::to_string(nodes_per_region));
-  }
-  return errors;
-}
-
 struct OdeRover::Impl {
-  ChassisSpec chassis;
-  tm::SoilParameters soil;
-  tm::EffectSet effects;
-  terrain::Terrain terrain;
-  RoverSettings settings;
-  tm::GaussLegendreRule rule;
-  Vector3d normal;  // terrain normal, world
-  double wheel_mass_share_kg = 0.0;
+  // The model, shared; the references below are into it.
+  std::shared_ptr<const RoverModel> model;
+  const ChassisSpec& chassis;
+  const RoverSettings& settings;
+  const RoverTopology& topology;
+  const std::vector<int>& wheel_body;     // per wheel: chassis body
+  const std::vector<int>& wheel_joint;    // per wheel: drive joint
+  const std::vector<int>& wheel_carrier;  // per wheel: chassis body hosting the carrier
+  const std::vector<int>& spin_of_joint;  // per joint: the reduced wheel it drives, or -1
+  const std::vector<int>& spin_of_body;   // per chassis body: the reduced wheel it is, or -1
+  const std::vector<int>& host;           // per chassis body: the body whose ODE body carries it
+  const std::vector<char>& rigid;         // per joint: braked
 
+  // The case.
+  terrain::Terrain terrain;
   rig::OdeWorld world;
-  std::vector<dBodyID> bodies;
-  std::vector<dJointID> joints;
-  std::vector<int> wheel_body;   // index into bodies
-  std::vector<int> wheel_joint;  // index into joints
-  // [O5] per-joint controller state (ode_rover.hpp "Actuation").
+  std::vector<dBodyID> bodies;  // per chassis body: its ODE body, nullptr if carried by another
+  std::vector<dJointID> joints; // per joint: its ODE joint, nullptr if merged or reduced
+  // Per-body placement of the merged bodies: COM from the host's ODE body position, host axes,
+  // and body axes -> host axes (constant).
+  std::vector<Vector3d> com_offset;
+  std::vector<Quaterniond> rest_to_host;
+
+  // Per-joint controller state (actuator.hpp).
   struct Actuator {
     JointControl control = JointControl::none;
     double rate_ref = 0.0;       // rate set-point of the speed loop [rad/s]
     double angle_ref = 0.0;      // position target [rad]
     double feedforward = 0.0;    // feed-forward rate of the position loop [rad/s]
-    double integral = 0.0;       // integral of the rate error [rad]
     double v_set = 0.0;          // motor-row velocity in the last step [rad/s]
     double rate_before = 0.0;    // joint rate at the start of the last step [rad/s]
     double fmax = 0.0;           // torque bound in the last step [N m]
-    double torque = 0.0;         // applied torque in the last step [N m]
-    double current = 0.0, voltage = 0.0, power = 0.0;
-    double energy = 0.0, work = 0.0;
+    ActuatorAccount account{};   // integral, torque, reading, energy, work
   };
   std::vector<Actuator> actuators;
-  std::vector<int> wheel_carrier;  // index into bodies: the drive joint's parent
-  std::vector<std::pair<int, int>> differential_joints;
   std::vector<WheelState> wheel_states;
 
-  // [O6] Wheel spin as a reduced coordinate (ode_rover.hpp "Reduced wheel spin"). A reduced
-  // wheel has no ODE body (bodies[wheel_body] == nullptr) and its drive joint no ODE hinge
-  // (joints[drive] == nullptr); the wheel's mass and its inertia except the spin about the
-  // axle are merged into the carrier's ODE body, whose position is the merged COM.
+  // The spin of a reduced wheel (topology.hpp, actuator.hpp). A reduced wheel has no ODE body
+  // (bodies[wheel_body] == nullptr) and its drive joint no ODE hinge (joints[drive] ==
+  // nullptr); its carrier's ODE body position is the merged COM.
   struct Spin {
     bool reduced = false;
     Vector3d axle_carrier = Vector3d::UnitY();    // unit axle, carrier body axes
@@ -132,9 +184,7 @@ struct OdeRover::Impl {
     // This step (set before dWorldStep, used after it):
     double soil_torque_Nm = 0.0;      // explicit spin torque: soil (+ last step's obstacle)
     double soil_slope_Nms = 0.0;      // d(soil torque)/dOmega <= 0 [N m s/rad]
-    int slope_age_steps = -1;         // steps since the slope was evaluated (-1: never/invalid)
-    double slope_slip = 0.0;          // slip and sinkage [m] at that evaluation
-    double slope_sinkage_m = 0.0;
+    SpinSlopeRecord slope{};          // the slope's last evaluation
     Vector3d axle_start = Vector3d::UnitY();  // world axle at the start of the step
     double impedance_Nms = 0.0;       // M = (I_s - D dt) / dt [N m s/rad]
     double gain_Nms = 0.0;            // K_eff = 1 / (1/Kp + 1/M) [N m s/rad]
@@ -142,26 +192,18 @@ struct OdeRover::Impl {
     double torque_bound_Nm = 0.0;     // motor-row bound (FMax) this step [N m]
     double unbounded_torque_Nm = 0.0; // K_eff (u + w_c . a) after the step [N m]
     double torque_Nm = 0.0;           // applied motor torque (spin relative to carrier) [N m]
-    // Obstacle friction moved from the carrier to the spin (see build_obstacles) [N m].
+    // Obstacle friction moved from the carrier to the spin (see collide_obstacles) [N m].
     double obstacle_torque_Nm = 0.0;
     dJointID motor = nullptr;  // one-axis angular motor on the carrier (nullptr: none)
   };
-  std::vector<Spin> spins;              // per wheel
-  std::vector<int> spin_of_joint;       // per joint: the reduced wheel it drives, or -1
-  std::vector<int> spin_of_body;        // per chassis body: the reduced wheel it is, or -1
-  std::vector<int> host;                // per chassis body: the ODE body carrying it
-  std::vector<Vector3d> com_offset;     // per chassis body: its COM from host position, host axes
-  std::vector<Quaterniond> rest_to_host; // per chassis body: its axes -> host axes (constant)
-  std::vector<char> rigid;              // per joint: braked (RoverSettings::rigid_joints)
+  std::vector<Spin> spins;  // per wheel
 
   double time = 0.0;
   long steps = 0;
   RoverStatus status = RoverStatus::ok;
   std::string message;
 
-  // Rigid obstacles: static box geoms, one cylinder geom per wheel on its body, and the group
-  // of this step's contact joints (emptied after every step).
-  std::vector<char> may_stick;          // per wheel: set_wheel_may_stick
+  std::vector<char> may_stick;  // per wheel: set_wheel_may_stick
   // Static friction of this step (ode_rover.hpp "Standstill"): one row per stuck wheel and
   // direction, made into contact joints of stick_group by build_sticks() (emptied after the
   // step).
@@ -175,6 +217,8 @@ struct OdeRover::Impl {
   };
   std::vector<StickRow> stick_rows;
   dJointGroupID stick_group = nullptr;
+  // Rigid obstacles: static box geoms, one cylinder geom per wheel on its ODE body, and the
+  // group of this step's contact joints (emptied after every step).
   std::vector<dGeomID> obstacle_geoms;
   std::vector<dGeomID> wheel_geoms;
   dJointGroupID contact_group = nullptr;
@@ -190,9 +234,19 @@ struct OdeRover::Impl {
   std::vector<ObstacleContact> obstacle_contacts;
   std::vector<dJointFeedback> obstacle_feedback;
 
-  Impl(const ChassisSpec& c, const tm::SoilParameters& s, const tm::EffectSet& e,
-       const terrain::Terrain& t, const RoverSettings& rs)
-      : chassis(c), soil(s), effects(e), terrain(t), settings(rs), rule(rs.nodes_per_region) {}
+  Impl(std::shared_ptr<const RoverModel> m, const terrain::Terrain& t)
+      : model(std::move(m)),
+        chassis(model->chassis()),
+        settings(model->settings()),
+        topology(model->topology()),
+        wheel_body(topology.wheel_body),
+        wheel_joint(topology.wheel_joint),
+        wheel_carrier(topology.wheel_carrier),
+        spin_of_joint(topology.spin_of_joint),
+        spin_of_body(topology.spin_of_body),
+        host(topology.host),
+        rigid(topology.rigid),
+        terrain(t) {}
   ~Impl() {
     for (dGeomID g : wheel_geoms) dGeomDestroy(g);
     for (dGeomID g : obstacle_geoms) dGeomDestroy(g);
@@ -202,18 +256,28 @@ struct OdeRover::Impl {
   Impl(const Impl&) = delete;
   Impl& operator=(const Impl&) = delete;
 
+  void build(const RoverPlacement& placement);
+  void build_bodies(const Placement& placement);
+  void build_joints(const Placement& placement);
+  void build_spin_motors();
+  void build_actuators();
   void build_obstacles();
   void collide_obstacles();
   void build_sticks();
   void collect_obstacle_torques();
 
-  void build(const RoverPlacement& placement);
   void contact(std::size_t w, double dt_s);
+  void refresh_spin_slope(std::size_t w, const WheelKinematics& k,
+                          const tm::WheelSoilForces& forces, const tm::SoilMemory& memory,
+                          double kept_slope_Nms);
+  void hold_wheel(std::size_t w, const WheelKinematics& k, const tm::SoilMemory& memory,
+                  const SurfaceUnderWheel& under, dBodyID body, const Vector3d& centre,
+                  const Vector3d& velocity);
+  void apply_differentials();
   void prepare_actuators();
   void prepare_spins(double dt_s);
   void advance_spins(double dt_s);
   void account_actuators(double dt_s);
-  [[nodiscard]] bool can_reduce(std::size_t w) const;
   [[nodiscard]] double hinge_angle(std::size_t j) const;
   [[nodiscard]] double hinge_rate(std::size_t j) const;
   [[nodiscard]] Vector3d axle_world(std::size_t w) const;
@@ -224,235 +288,79 @@ struct OdeRover::Impl {
   [[nodiscard]] const char* first_nonfinite_body() const;
 };
 
-// [O1] Everything that would make the world meaningless, listed at once.
-namespace {
-void check_inputs(const ChassisSpec& chassis, const tm::SoilParameters& soil,
-                  const terrain::Terrain& ground, const RoverSettings& settings,
-                  const RoverPlacement& placement) {
-  std::vector<std::string> errors;
-  for (const std::string& e : chassis.validate()) errors.push_back("chassis " + e);
-  for (const std::string& e : settings.validate()) errors.push_back("settings." + e);
-  const terrain::Plane& plane = ground.plane();
-  if (!(plane.slope_rad >= 0.0 && plane.slope_rad < 0.5 * std::numbers::pi) ||
-      !std::isfinite(plane.heading_rad)) {
-    errors.push_back("terrain: expected slope_rad in [0, pi/2) and a finite heading_rad, found " +
-                     text(plane.slope_rad) + ", " + text(plane.heading_rad));
-  }
-  for (const std::string& e : ground.features().validate()) errors.push_back("terrain: " + e);
-  if (!(placement.clearance_m >= 0.0) || !std::isfinite(placement.x_m) ||
-      !std::isfinite(placement.y_m) || !std::isfinite(placement.yaw_rad)) {
-    errors.push_back("placement: expected finite x_m, y_m, yaw_rad and clearance_m >= 0");
-  }
-  if (!(soil.n > 0.0) || !std::isfinite(soil.k_phi) || !std::isfinite(soil.k_c)) {
-    errors.push_back("soil: expected n > 0 and finite k_c, k_phi, found n " + text(soil.n));
-  }
-  for (std::size_t i = 0; i < chassis.wheels.size(); ++i) {
-    const double width_m = chassis.wheels[i].width_m;
-    if (width_m > 0.0 && !(soil.k_c / width_m + soil.k_phi > 0.0)) {
-      errors.push_back("soil with wheel /wheels/" + std::to_string(i) +
-                       ": expected k_c/b + k_phi > 0, found " +
-                       text(soil.k_c / width_m + soil.k_phi));
-    }
-  }
-  for (std::size_t k = 0; k < settings.rigid_joints.size(); ++k) {
-    const std::string& name = settings.rigid_joints[k];
-    const std::string where = "settings.rigid_joints[" + std::to_string(k) + "] \"" + name + "\": ";
-    const int j = chassis.joint_index(name);
-    if (j < 0) {
-      errors.push_back(where + "expected the name of a joint of the chassis, found none");
-      continue;
-    }
-    const JointSpec& joint = chassis.joints[static_cast<std::size_t>(j)];
-    if (joint.type != JointType::actuated_revolute || joint.role == JointRole::drive) {
-      errors.push_back(where + "expected an actuated steering or walking joint, found a " +
-                       std::string(joint.type == JointType::actuated_revolute ? "drive joint"
-                                                                               : "passive or fixed joint"));
-    }
-    for (const DifferentialSpec& diff : chassis.differentials) {
-      if (diff.joint_a == name || diff.joint_b == name) {
-        errors.push_back(where + "expected a joint outside the differentials, found it in one");
-      }
-    }
-    for (std::size_t o = 0; o < k; ++o) {
-      if (settings.rigid_joints[o] == name) errors.push_back(where + "listed twice");
-    }
-  }
-  if (errors.empty()) return;
-  std::string message = "OdeRover: invalid input:";
-  for (const std::string& e : errors) message += "\n  " + e;
-  throw std::invalid_argument(message);
-}
-}  // namespace
-
-// [O2] The world at the start pose, placed on the plane.
+// [O2] The world at the start pose, placed on the terrain.
 void OdeRover::Impl::build(const RoverPlacement& placement) {
   dWorldID w = world.get();
   dWorldSetGravity(w, 0.0, 0.0, -settings.gravity_m_s2);
   dWorldSetERP(w, kErrorReductionParameter);
   dWorldSetCFM(w, kConstraintForceMixing);
-
-  // Placement: chassis axes = terrain axes (x ascent, y = n × x, z = n) turned by yaw about n.
-  double n_raw[3];
-  double a_raw[3];
-  terrain.plane().normal(n_raw);
-  terrain.plane().ascent(a_raw);
-  normal = eig(n_raw);
-  const Vector3d ascent = eig(a_raw);
-  Matrix3d terrain_axes;
-  terrain_axes.col(0) = ascent;
-  terrain_axes.col(1) = normal.cross(ascent);
-  terrain_axes.col(2) = normal;
-  const Matrix3d rotation =
-      terrain_axes * Eigen::AngleAxisd(placement.yaw_rad, Vector3d::UnitZ()).toRotationMatrix();
-  const Quaterniond placement_q(rotation);
-  // Lowest rim point in chassis z: centre.z - r |e_z - (e_z . a) a| over the wheels.
-  double lowest_m = std::numeric_limits<double>::infinity();
-  for (const WheelSpec& wheel : chassis.wheels) {
-    const JointSpec& drive = chassis.joints[static_cast<std::size_t>(chassis.joint_index(wheel.drive_joint))];
-    const Vector3d axle = eig(drive.axis).normalized();
-    const Vector3d down_in_plane = Vector3d::UnitZ() - axle.z() * axle;
-    lowest_m = std::min(lowest_m, drive.anchor_m.z - wheel.radius_m * down_in_plane.norm());
-  }
-  if (chassis.wheels.empty()) lowest_m = 0.0;
-  // On a height map the chassis is lifted to the surface height at the placement point.
-  const double ground_m = terrain.surface(placement.x_m, placement.y_m).height_m;
-  const Vector3d offset = placement.x_m * ascent + placement.y_m * terrain_axes.col(1) +
-                          (ground_m + placement.clearance_m - lowest_m) * normal;
-  auto to_world = [&](const Vec3& p) -> Vector3d { return rotation * eig(p) + offset; };
-
-  // Which wheels become reduced coordinates (can_reduce), and the ODE body carrying every
-  // chassis body: itself, or for a reduced wheel its carrier (the drive joint's parent).
-  const std::size_t body_count = chassis.bodies.size();
-  for (const WheelSpec& wheel : chassis.wheels) {
-    wheel_body.push_back(chassis.body_index(wheel.body));
-    wheel_joint.push_back(chassis.joint_index(wheel.drive_joint));
-    wheel_carrier.push_back(chassis.body_index(
-        chassis.joints[static_cast<std::size_t>(wheel_joint.back())].parent));
-  }
+  const Placement placed = place(terrain, placement, model->lowest_rim_z_m());
   spins.assign(chassis.wheels.size(), Spin{});
-  spin_of_joint.assign(chassis.joints.size(), -1);
-  spin_of_body.assign(body_count, -1);
-  host.resize(body_count);
-  for (std::size_t b = 0; b < body_count; ++b) host[b] = static_cast<int>(b);
-  for (std::size_t wi = 0; wi < chassis.wheels.size(); ++wi) {
-    if (!settings.reduced_wheel_spin || !can_reduce(wi)) continue;
-    spins[wi].reduced = true;
-    spin_of_joint[static_cast<std::size_t>(wheel_joint[wi])] = static_cast<int>(wi);
-    spin_of_body[static_cast<std::size_t>(wheel_body[wi])] = static_cast<int>(wi);
-    host[static_cast<std::size_t>(wheel_body[wi])] = wheel_carrier[wi];
+  for (std::size_t wi = 0; wi < spins.size(); ++wi) spins[wi].reduced = topology.reduced[wi] != 0;
+  build_bodies(placed);
+  build_joints(placed);
+  build_spin_motors();
+  build_actuators();
+  for (const WheelSpec& wheel : chassis.wheels) {
+    WheelState state{};
+    state.name = wheel.name;
+    wheel_states.push_back(state);
   }
-  // Braked joints (ode_rover.hpp "Braked joints"): the child rides on the parent's host,
-  // transitively (a bracket braked on a braked leg rides on the bogie).
-  rigid.assign(chassis.joints.size(), 0);
-  for (const std::string& name : settings.rigid_joints) {
-    const std::size_t j = static_cast<std::size_t>(chassis.joint_index(name));
-    rigid[j] = 1;
-    host[static_cast<std::size_t>(chassis.body_index(chassis.joints[j].child))] =
-        chassis.body_index(chassis.joints[j].parent);
-  }
-  for (std::size_t b = 0; b < body_count; ++b) {
-    // The chassis is a tree (validate()), so following hosts ends at a body hosting itself.
-    int h = host[b];
-    while (host[static_cast<std::size_t>(h)] != h) h = host[static_cast<std::size_t>(h)];
-    host[b] = h;
-  }
-  for (std::size_t wi = 0; wi < wheel_carrier.size(); ++wi) {
-    wheel_carrier[wi] = host[static_cast<std::size_t>(wheel_carrier[wi])];
-  }
+  stick_group = dJointGroupCreate(0);
+  stick_rows.reserve(2 * chassis.wheels.size());
+  may_stick.assign(chassis.wheels.size(), 1);
+  build_obstacles();
+}
 
-  // Reflected rotor inertia (MotorSpec::rotor_inertia_kg_m2): N^2 J_r about each actuated
-  // joint's axis, added to the child body's inertia tensor (body axes), a a^T N^2 J_r; for a
-  // reduced wheel it is part of the spin inertia I_s instead.
-  std::vector<Matrix3d> reflected(body_count, Matrix3d::Zero());
-  for (std::size_t j = 0; j < chassis.joints.size(); ++j) {
-    const JointSpec& joint = chassis.joints[j];
-    // A braked joint's rotor does not turn: no reflected inertia.
-    if (joint.type != JointType::actuated_revolute || spin_of_joint[j] >= 0 || rigid[j]) continue;
-    const BodySpec& child = chassis.bodies[static_cast<std::size_t>(chassis.body_index(joint.child))];
-    const Quaterniond child_q(child.orientation.w, child.orientation.x, child.orientation.y,
-                              child.orientation.z);
-    const Vector3d axis_body = child_q.normalized().conjugate() * eig(joint.axis).normalized();
-    const double j_reflected =
-        joint.motor.gear_ratio * joint.motor.gear_ratio * joint.motor.rotor_inertia_kg_m2;
-    reflected[static_cast<std::size_t>(chassis.body_index(joint.child))] +=
-        j_reflected * axis_body * axis_body.transpose();
-  }
-
-  // Every chassis body at the start pose in world axes: COM, orientation, inertia about the
-  // COM (CAD tensor plus reflected inertia, rotated: I_world = R I_body R^T).
-  std::vector<Vector3d> com_world(body_count);
+// ODE bodies with the combined mass properties of the chassis bodies they carry (topology.hpp),
+// computed in world axes at the placed start pose: every chassis body's COM, orientation and
+// inertia about its COM (I_world = R I_body R^T); a reduced wheel keeps only its spin inertia
+// I_a = a^T I a as a coordinate, the rest, I - I_a a a^T, turns with the carrier. ODE's body
+// position is the COM; its inertia is given about the COM in body axes.
+void OdeRover::Impl::build_bodies(const Placement& placed) {
+  const std::size_t body_count = chassis.bodies.size();
+  std::vector<MassPart> parts(body_count);
   std::vector<Quaterniond> q_world(body_count);
-  std::vector<Matrix3d> inertia_world(body_count);
   for (std::size_t b = 0; b < body_count; ++b) {
     const BodySpec& spec = chassis.bodies[b];
-    q_world[b] = placement_q * Quaterniond(spec.orientation.w, spec.orientation.x,
-                                           spec.orientation.y, spec.orientation.z)
-                                   .normalized();
-    com_world[b] = to_world(spec.position_m) + q_world[b] * eig(spec.com_m);
-    Matrix3d inertia;
-    inertia << spec.inertia.xx_kg_m2, spec.inertia.xy_kg_m2, spec.inertia.xz_kg_m2,
-        spec.inertia.xy_kg_m2, spec.inertia.yy_kg_m2, spec.inertia.yz_kg_m2,
-        spec.inertia.xz_kg_m2, spec.inertia.yz_kg_m2, spec.inertia.zz_kg_m2;
-    inertia += reflected[b];
+    q_world[b] = placed.q * model->rest_orientations()[b];
+    parts[b].mass_kg = spec.mass_kg;
+    parts[b].com_m = placed.to_world(spec.position_m) + q_world[b] * eig(spec.com_m);
     const Matrix3d r = q_world[b].toRotationMatrix();
-    inertia_world[b] = r * inertia * r.transpose();
+    parts[b].inertia_kg_m2 = r * model->body_inertias()[b] * r.transpose();
   }
-  // A reduced wheel keeps only its spin inertia I_a = a^T I a (a the axle) as a coordinate;
-  // the rest, I - I_a a a^T, turns with the carrier and is merged into it.
   for (std::size_t wi = 0; wi < spins.size(); ++wi) {
     if (!spins[wi].reduced) continue;
     const std::size_t wb = static_cast<std::size_t>(wheel_body[wi]);
     const JointSpec& drive = chassis.joints[static_cast<std::size_t>(wheel_joint[wi])];
-    const Vector3d axle = rotation * eig(drive.axis).normalized();
-    const double axial = axle.dot(inertia_world[wb] * axle);
-    inertia_world[wb] -= axial * axle * axle.transpose();
-    const double ratio = drive.type == JointType::actuated_revolute ? drive.motor.gear_ratio : 0.0;
-    spins[wi].inertia_kg_m2 = axial + ratio * ratio * drive.motor.rotor_inertia_kg_m2;
+    const AxialSplit split =
+        split_axial_inertia(parts[wb].inertia_kg_m2, placed.rotation * eig(drive.axis).normalized());
+    parts[wb].inertia_kg_m2 = split.rest_kg_m2;
+    spins[wi].inertia_kg_m2 = split.axial_kg_m2 + model->wheels()[wi].rotor_spin_inertia_kg_m2;
   }
-
-  // Bodies: ODE's body position is the COM; the inertia is given about the COM in body axes.
-  // A carrier of reduced wheels gets the combined mass properties of itself and its wheels:
-  // m = sum m_i, COM c = sum m_i c_i / m, and the inertia about c by the parallel-axis
-  // (Huygens–Steiner) theorem, I = sum [I_i + m_i (|d_i|^2 E - d_i d_i^T)], d_i = c_i - c
-  // (Goldstein, Classical Mechanics, 3rd ed., §5.3; ODE manual "Mass functions", dMassAdd and
-  // dMassTranslate compute the same).
   bodies.assign(body_count, nullptr);
   com_offset.assign(body_count, Vector3d::Zero());
   rest_to_host.assign(body_count, Quaterniond::Identity());
   for (std::size_t b = 0; b < body_count; ++b) {
-    if (host[b] != static_cast<int>(b)) continue;
-    std::vector<std::size_t> parts{b};
-    for (std::size_t o = 0; o < body_count; ++o) {
-      if (o != b && host[o] == static_cast<int>(b)) parts.push_back(o);
-    }
-    double mass_kg = 0.0;
-    Vector3d com = Vector3d::Zero();
-    for (std::size_t i : parts) {
-      mass_kg += chassis.bodies[i].mass_kg;
-      com += chassis.bodies[i].mass_kg * com_world[i];
-    }
-    com /= mass_kg;
-    Matrix3d inertia = Matrix3d::Zero();
-    for (std::size_t i : parts) {
-      const Vector3d d = com_world[i] - com;
-      inertia += inertia_world[i] +
-                 chassis.bodies[i].mass_kg * (d.squaredNorm() * Matrix3d::Identity() - d * d.transpose());
-    }
+    if (topology.parts[b].empty()) continue;
+    std::vector<MassPart> carried;
+    for (int i : topology.parts[b]) carried.push_back(parts[static_cast<std::size_t>(i)]);
+    const MassPart merged = combine_mass(carried);
     const Matrix3d r = q_world[b].toRotationMatrix();
-    const Matrix3d inertia_body = r.transpose() * inertia * r;
-    for (std::size_t i : parts) {
-      com_offset[i] = r.transpose() * (com_world[i] - com);
-      rest_to_host[i] = q_world[b].conjugate() * q_world[i];
+    const Matrix3d inertia_body = r.transpose() * merged.inertia_kg_m2 * r;
+    for (int i : topology.parts[b]) {
+      const std::size_t p = static_cast<std::size_t>(i);
+      com_offset[p] = r.transpose() * (parts[p].com_m - merged.com_m);
+      rest_to_host[p] = q_world[b].conjugate() * q_world[p];
     }
-
-    dBodyID body = dBodyCreate(w);
-    dBodySetPosition(body, com.x(), com.y(), com.z());
+    dBodyID body = dBodyCreate(world.get());
+    dBodySetPosition(body, merged.com_m.x(), merged.com_m.y(), merged.com_m.z());
     const dQuaternion q{q_world[b].w(), q_world[b].x(), q_world[b].y(), q_world[b].z()};
     dBodySetQuaternion(body, q);
     dMass mass;
-    dMassSetParameters(&mass, mass_kg, 0.0, 0.0, 0.0, inertia_body(0, 0), inertia_body(1, 1),
-                       inertia_body(2, 2), inertia_body(0, 1), inertia_body(0, 2),
-                       inertia_body(1, 2));
+    dMassSetParameters(&mass, merged.mass_kg, 0.0, 0.0, 0.0, inertia_body(0, 0),
+                       inertia_body(1, 1), inertia_body(2, 2), inertia_body(0, 1),
+                       inertia_body(0, 2), inertia_body(1, 2));
     dBodySetMass(body, &mass);
     bodies[b] = body;
   }
@@ -463,32 +371,34 @@ void OdeRover::Impl::build(const RoverPlacement& placement) {
     const std::size_t c = static_cast<std::size_t>(wheel_carrier[wi]);
     const JointSpec& drive = chassis.joints[static_cast<std::size_t>(wheel_joint[wi])];
     const Matrix3d r = q_world[c].toRotationMatrix();
-    spin.axle_carrier = r.transpose() * (rotation * eig(drive.axis).normalized());
+    spin.axle_carrier = r.transpose() * (placed.rotation * eig(drive.axis).normalized());
     spin.centre_carrier =
-        r.transpose() * (to_world(drive.anchor_m) - eig(dBodyGetPosition(bodies[c])));
-    spin.rest_to_carrier = q_world[c].conjugate() * q_world[static_cast<std::size_t>(wheel_body[wi])];
+        r.transpose() * (placed.to_world(drive.anchor_m) - eig(dBodyGetPosition(bodies[c])));
+    spin.rest_to_carrier =
+        q_world[c].conjugate() * q_world[static_cast<std::size_t>(wheel_body[wi])];
   }
+}
 
-  // Joints: attach (child, parent) so the hinge angle is the child's relative to the parent.
-  // The drive hinge of a reduced wheel is not created; its motor acts through a one-axis
-  // angular motor on the carrier (prepare_spins).
+// Joints between the ODE bodies carrying parent and child, attached (child, parent) so the
+// hinge angle is the child's relative to the parent. Neither the drive hinge of a reduced
+// wheel (its motor acts through an angular motor on the carrier) nor a braked joint is made.
+void OdeRover::Impl::build_joints(const Placement& placed) {
   joints.assign(chassis.joints.size(), nullptr);
   for (std::size_t j = 0; j < chassis.joints.size(); ++j) {
     const JointSpec& spec = chassis.joints[j];
     if (spin_of_joint[j] >= 0 || rigid[j]) continue;
-    // Between the ODE bodies carrying parent and child (either may carry braked parts).
     dBodyID parent = bodies[static_cast<std::size_t>(host[static_cast<std::size_t>(chassis.body_index(spec.parent))])];
     dBodyID child = bodies[static_cast<std::size_t>(host[static_cast<std::size_t>(chassis.body_index(spec.child))])];
     dJointID joint = nullptr;
     if (spec.type == JointType::fixed) {
-      joint = dJointCreateFixed(w, nullptr);
+      joint = dJointCreateFixed(world.get(), nullptr);
       dJointAttach(joint, child, parent);
       dJointSetFixed(joint);
     } else {
-      joint = dJointCreateHinge(w, nullptr);
+      joint = dJointCreateHinge(world.get(), nullptr);
       dJointAttach(joint, child, parent);
-      const Vector3d anchor = to_world(spec.anchor_m);
-      const Vector3d axis = rotation * eig(spec.axis).normalized();
+      const Vector3d anchor = placed.to_world(spec.anchor_m);
+      const Vector3d axis = placed.rotation * eig(spec.axis).normalized();
       dJointSetHingeAnchor(joint, anchor.x(), anchor.y(), anchor.z());
       dJointSetHingeAxis(joint, axis.x(), axis.y(), axis.z());
       if (std::isfinite(spec.limits.lower_rad)) {
@@ -497,9 +407,9 @@ void OdeRover::Impl::build(const RoverPlacement& placement) {
       if (std::isfinite(spec.limits.upper_rad)) {
         dJointSetHingeParam(joint, dParamHiStop, spec.limits.upper_rad);
       }
-      // Motor row: an actuated joint's PI speed loop (CFM = 1/Kp, see "Actuation"; FMax is
-      // set every step); a passive joint's zero-speed row with FMax = friction torque is
-      // Coulomb friction.
+      // Motor row: an actuated joint's PI speed loop (CFM = 1/Kp, actuator.hpp; FMax is set
+      // every step); a passive joint's zero-speed row with FMax = friction torque is Coulomb
+      // friction.
       dJointSetHingeParam(joint, dParamVel, 0.0);
       if (spec.type == JointType::actuated_revolute) {
         dJointSetHingeParam(joint, dParamCFM, 1.0 / spec.motor.speed_gain_Nms_rad);
@@ -510,16 +420,19 @@ void OdeRover::Impl::build(const RoverPlacement& placement) {
     }
     joints[j] = joint;
   }
-  // The angular motor of a reduced wheel (ODE manual, "Joint Types": "Angular Motor", user mode, one
-  // axis fixed in body 1 = the carrier, body 2 = the static world): its single row is a
-  // limited motor row like the hinge's (dxJointLimitMotor::addLimot), J v = a . w_carrier.
+}
+
+// The angular motor of a reduced wheel (ODE manual, "Joint Types": "Angular Motor", user
+// mode, one axis fixed in body 1 = the carrier, body 2 = the static world): its single row is
+// a limited motor row like the hinge's (dxJointLimitMotor::addLimot), J v = a . w_carrier.
+void OdeRover::Impl::build_spin_motors() {
   for (std::size_t wi = 0; wi < spins.size(); ++wi) {
     Spin& spin = spins[wi];
     const JointSpec& drive = chassis.joints[static_cast<std::size_t>(wheel_joint[wi])];
     if (!spin.reduced) continue;
     if (drive.type != JointType::actuated_revolute && !(drive.friction_torque_Nm > 0.0)) continue;
     dBodyID carrier = bodies[static_cast<std::size_t>(wheel_carrier[wi])];
-    spin.motor = dJointCreateAMotor(w, nullptr);
+    spin.motor = dJointCreateAMotor(world.get(), nullptr);
     dJointAttach(spin.motor, carrier, nullptr);
     dJointSetAMotorMode(spin.motor, dAMotorUser);
     dJointSetAMotorNumAxes(spin.motor, 1);
@@ -528,7 +441,12 @@ void OdeRover::Impl::build(const RoverPlacement& placement) {
     dJointSetAMotorParam(spin.motor, dParamVel, 0.0);
     dJointSetAMotorParam(spin.motor, dParamFMax, 0.0);
   }
-  // Start: drive motors brake (speed 0), steering and walking hold the start pose (position 0).
+}
+
+// Start: drive motors brake (speed 0), steering and walking hold the start pose (position 0).
+// A braked joint's torque is carried by the brake and not computed (NaN); its motor is
+// unpowered: no current, voltage, power or energy.
+void OdeRover::Impl::build_actuators() {
   actuators.assign(joints.size(), Actuator{});
   for (std::size_t j = 0; j < joints.size(); ++j) {
     const JointSpec& spec = chassis.joints[j];
@@ -536,71 +454,10 @@ void OdeRover::Impl::build(const RoverPlacement& placement) {
     actuators[j].control =
         spec.role == JointRole::drive ? JointControl::speed : JointControl::position;
     if (rigid[j]) {
-      // The torque is carried by the brake and not computed ("Braked joints"); the motor is
-      // unpowered: no current, voltage, power or energy.
       Actuator& a = actuators[j];
-      a.torque = a.fmax = std::numeric_limits<double>::quiet_NaN();
+      a.account.torque_Nm = a.fmax = std::numeric_limits<double>::quiet_NaN();
     }
   }
-  for (const DifferentialSpec& diff : chassis.differentials) {
-    differential_joints.emplace_back(chassis.joint_index(diff.joint_a),
-                                     chassis.joint_index(diff.joint_b));
-  }
-  for (const WheelSpec& wheel : chassis.wheels) {
-    WheelState state{};
-    state.name = wheel.name;
-    wheel_states.push_back(state);
-  }
-  wheel_mass_share_kg =
-      chassis.wheels.empty() ? 0.0 : chassis.total_mass_kg() / static_cast<double>(chassis.wheels.size());
-  stick_group = dJointGroupCreate(0);
-  stick_rows.reserve(2 * chassis.wheels.size());
-  may_stick.assign(chassis.wheels.size(), 1);
-  build_obstacles();
-}
-
-// A wheel can be a reduced coordinate when its body is a leaf of the tree carried by its drive
-// hinge alone and turns about the axle as a balanced, axisymmetric rotor: no other joint on
-// the wheel body, no other wheel on it, no hinge stops, not in a differential, COM on the axle
-// and the axle a principal axis with equal transverse moments (then the spin decouples from
-// the carrier apart from the gyroscopic terms; ode_rover.hpp "Reduced wheel spin").
-bool OdeRover::Impl::can_reduce(std::size_t w) const {
-  const std::string& body_name = chassis.wheels[w].body;
-  const int drive = wheel_joint[w];
-  const JointSpec& joint = chassis.joints[static_cast<std::size_t>(drive)];
-  if (joint.type == JointType::fixed || std::isfinite(joint.limits.lower_rad) ||
-      std::isfinite(joint.limits.upper_rad)) {
-    return false;
-  }
-  for (std::size_t j = 0; j < chassis.joints.size(); ++j) {
-    if (static_cast<int>(j) == drive) continue;
-    if (chassis.joints[j].parent == body_name || chassis.joints[j].child == body_name) return false;
-  }
-  for (std::size_t o = 0; o < chassis.wheels.size(); ++o) {
-    if (o != w && chassis.wheels[o].body == body_name) return false;
-  }
-  for (const DifferentialSpec& diff : chassis.differentials) {
-    if (diff.joint_a == joint.name || diff.joint_b == joint.name) return false;
-  }
-  const BodySpec& spec = chassis.bodies[static_cast<std::size_t>(wheel_body[w])];
-  const Quaterniond q = Quaterniond(spec.orientation.w, spec.orientation.x, spec.orientation.y,
-                                    spec.orientation.z)
-                            .normalized();
-  const Vector3d axle = eig(joint.axis).normalized();
-  const Vector3d com = eig(spec.position_m) + q * eig(spec.com_m);
-  const double scale_m = chassis.wheels[w].radius_m;
-  if ((com - eig(joint.anchor_m)).cross(axle).norm() > kRotorBalanceTolerance * scale_m) return false;
-  Matrix3d inertia;
-  inertia << spec.inertia.xx_kg_m2, spec.inertia.xy_kg_m2, spec.inertia.xz_kg_m2,
-      spec.inertia.xy_kg_m2, spec.inertia.yy_kg_m2, spec.inertia.yz_kg_m2,
-      spec.inertia.xz_kg_m2, spec.inertia.yz_kg_m2, spec.inertia.zz_kg_m2;
-  const Matrix3d r = q.toRotationMatrix();
-  const Matrix3d chassis_inertia = r * inertia * r.transpose();
-  const double axial = axle.dot(chassis_inertia * axle);
-  const double transverse = 0.5 * (chassis_inertia.trace() - axial);
-  const Matrix3d rotor = axial * axle * axle.transpose() +
-                         transverse * (Matrix3d::Identity() - axle * axle.transpose());
-  return (chassis_inertia - rotor).norm() <= kRotorBalanceTolerance * chassis_inertia.trace();
 }
 
 Vector3d OdeRover::Impl::axle_world(std::size_t w) const {
@@ -644,7 +501,7 @@ double OdeRover::Impl::hinge_rate(std::size_t j) const {
 }
 
 // The state of chassis body b: from its ODE body, shifted to its own COM when the ODE body
-// carries merged wheels; a reduced wheel's from its carrier turned by the spin angle about the
+// carries merged bodies; a reduced wheel's from its carrier turned by the spin angle about the
 // axle, with the relative spin rate added to the carrier's angular velocity.
 BodyState OdeRover::Impl::body_state(std::size_t b) const {
   dBodyID ode_body = bodies[static_cast<std::size_t>(host[b])];
@@ -670,6 +527,7 @@ BodyState OdeRover::Impl::body_state(std::size_t b) const {
   return out;
 }
 
+// [O4] Rigid obstacles.
 // Rigid obstacles: static ODE boxes (no body) and a cylinder geom on every wheel body, its axis
 // (geom z) along the wheel's axle.
 void OdeRover::Impl::build_obstacles() {
@@ -786,18 +644,18 @@ void OdeRover::Impl::collect_obstacle_torques() {
 // [O3] One wheel: state from ODE, the law, the wrench. Records a failure on a bad state.
 void OdeRover::Impl::contact(std::size_t w, double dt_s) {
   const WheelSpec& spec = chassis.wheels[w];
+  const tm::WheelGeometry& geometry = model->wheels()[w].geometry;
   Spin& spin = spins[w];
   // The wrench goes to the wheel's ODE body, or to the carrier and the spin (reduced wheel).
   dBodyID body = bodies[static_cast<std::size_t>(host[static_cast<std::size_t>(wheel_body[w])])];
   WheelState& out = wheel_states[w];
   const double r = spec.radius_m;
   spin.soil_torque_Nm = 0.0;
-  // The slope is kept while the wheel stays in contact (see its refresh below); 0 otherwise.
+  // The slope is kept while the wheel stays in contact (refresh_spin_slope); 0 otherwise.
   const double kept_slope_Nms = spin.soil_slope_Nms;
   spin.soil_slope_Nms = 0.0;
 
-  // Geometry: centre, axle, the local surface below the centre (terrain frame (x, y)), the
-  // lowest rim point of the mid-plane circle below the surface's tangent plane.
+  // Geometry: centre, axle and the local surface below the centre (terrain frame (x, y)).
   const Vector3d centre = centre_world(w);
   const Vector3d axle = axle_world(w);
   if (spin.reduced && spin.obstacle_torque_Nm != 0.0) {
@@ -809,11 +667,8 @@ void OdeRover::Impl::contact(std::size_t w, double dt_s) {
   out.centre_m = vec(centre);
   const Vector3d centre_t = terrain.to_terrain(centre);
   const terrain::SurfacePoint surface = terrain.surface(centre_t.x(), centre_t.y());
-  const Vector3d normal = surface.normal;
-  const Vector3d surface_point =
-      terrain.to_world(Vector3d(centre_t.x(), centre_t.y(), surface.height_m));
-  const Vector3d normal_in_wheel_plane = normal - normal.dot(axle) * axle;
-  const double sinkage_m = r * normal_in_wheel_plane.norm() - normal.dot(centre - surface_point);
+  const SurfaceUnderWheel under{
+      terrain.to_world(Vector3d(centre_t.x(), centre_t.y(), surface.height_m)), surface.normal};
   out.rut_depth_m = surface.memory.rut_depth_m;
   out.forces = {};
   out.soil_power_W = 0.0;
@@ -823,121 +678,45 @@ void OdeRover::Impl::contact(std::size_t w, double dt_s) {
   out.slip_angle_limited = false;
   out.contact = {};
 
-  // Wheel frame: z = n, y = axle on the plane, x = y × z; velocities of the carrier (centre).
-  Vector3d lateral = axle - axle.dot(normal) * normal;
-  const double lateral_length = lateral.norm();
+  // The wheel frame and the law's state from the velocities of the carrier at the centre.
   dVector3 point_velocity;
   dBodyGetPointVel(body, centre.x(), centre.y(), centre.z(), point_velocity);
   const Vector3d velocity = eig(point_velocity);
   const double omega_rad_s =
       spin.reduced ? spin.rate_rad_s : eig(dBodyGetAngularVel(body)).dot(axle);
   out.angular_speed_rad_s = omega_rad_s;
-  out.in_contact = sinkage_m > 0.0 && lateral_length > 0.0;
-  if (lateral_length > 0.0) {
-    lateral /= lateral_length;
-    out.carrier_speed_m_s = velocity.dot(lateral.cross(normal));
-  }
+  const WheelKinematics k = wheel_kinematics(r, WheelMotion{centre, axle, velocity, omega_rad_s}, under);
+  out.in_contact = k.in_contact;
+  if (k.lateral_length > 0.0) out.carrier_speed_m_s = k.carrier_speed_m_s;
   if (!out.in_contact) {
     terrain.lift_off(static_cast<int>(w));
-    spin.slope_age_steps = -1;  // evaluate afresh on touch-down
+    spin.slope.age_steps = -1;  // evaluate afresh on touch-down
     return;
   }
-  if (sinkage_m >= r) {
+  if (k.sinkage_m >= r) {
     fail(RoverStatus::sinkage_beyond_axle,
-         "sinkage " + text(sinkage_m) + " m >= wheel radius " + text(r) + " m of wheel '" +
+         "sinkage " + text(k.sinkage_m) + " m >= wheel radius " + text(r) + " m of wheel '" +
              spec.name + "'",
          spec.body);
     return;
   }
-  Vector3d heading = lateral.cross(normal);
-  double v_x = velocity.dot(heading);
-  double v_y = velocity.dot(lateral);
-  double omega = omega_rad_s;
-  // Direction of travel for the law: that of the carrier, which decides where the wheel meets
-  // fresh soil (the entry side of the contact); at standstill that of the rim. Reversing turns
-  // the frame by 180 deg about n (the law sees forward travel). A wheel spinning forward while
-  // its carrier slides backward is then a counter-rotating wheel in the reversed frame: its
-  // shear and its compaction resistance both oppose the slide.
-  const bool reverse = std::abs(v_x) >= kStandstillSpeed_m_s ? v_x < 0.0 : omega < 0.0;
-  if (reverse) {
-    heading = -heading;
-    lateral = -lateral;
-    v_x = -v_x;
-    v_y = -v_y;
-    omega = -omega;
-  }
-  tm::ContactState& state = out.contact;
-  state.sinkage_m = sinkage_m;
-  // Outside the law's domain [-1, 1], flagged: a wheel spinning forward while its carrier
-  // drifts backward (v_x < 0 < omega r, s > 1) is evaluated at s = 1; a counter-rotating wheel
-  // dragged forward (omega r < 0 <= v_x, s < -1) at s = -1 (locked).
-  double slip = v_x < 0.0 ? 2.0 : tm::slip_ratio(v_x, omega * r);
-  if (slip < -1.0 || slip > 1.0) {
-    slip = std::clamp(slip, -1.0, 1.0);
-    out.slip_limited = true;
-  }
-  state.slip = slip;
-  double beta = (std::abs(v_x) < kStandstillSpeed_m_s && std::abs(v_y) < kStandstillSpeed_m_s)
-                    ? 0.0
-                    : std::atan2(v_y, v_x);
-  if (std::abs(beta) > kMaxSlipAngle_rad) {
-    beta = std::copysign(kMaxSlipAngle_rad, beta);
-    out.slip_angle_limited = true;
-  }
-  state.slip_angle_rad = beta;
-  state.sinkage_rate_m_s = -velocity.dot(normal);
+  out.contact = k.contact;
+  out.slip_limited = k.slip_limited;
+  out.slip_angle_limited = k.slip_angle_limited;
 
   // The law (no root finding), then the settling damper along n.
-  const tm::SoilMemory memory = effects.multipass.enabled ? surface.memory : tm::SoilMemory{};
-  const tm::WheelSoilForces forces =
-      tm::evaluate_wheel_soil(tm::WheelGeometry{r, spec.width_m, spec.grousers}, soil, effects,
-                              state, memory, rule);
+  const tm::SoilMemory memory =
+      model->effects().multipass.enabled ? surface.memory : tm::SoilMemory{};
+  const tm::WheelSoilForces forces = tm::evaluate_wheel_soil(
+      geometry, model->soil(), model->effects(), k.contact, memory, model->rule());
   out.forces = forces;
-  // Backward Euler on the spin needs dT/domega (ode_rover.hpp "Reduced wheel spin"): one
-  // more evaluation of the law at omega + delta in the law's frame (forward difference). The
-  // slope is the Jacobian of a linearly implicit Euler step, whose order does not depend on it
-  // (a W-method, Hairer & Wanner, Solving ODEs II, 2nd ed., §IV.7: "the Jacobian may be
-  // replaced by an approximation"), only its stability, so like stiff solvers that keep a
-  // Jacobian over many steps (CVODE: up to 50) it is refreshed only every
-  // kSpinSlopeMaxAgeSteps steps or when the slip or the sinkage has moved since the last
-  // evaluation (constants.hpp): half the law evaluations of a step.
-  const bool slope_current =
-      spin.slope_age_steps < settings.spin_slope_max_age_steps && spin.slope_age_steps >= 0 &&
-      std::abs(slip - spin.slope_slip) <= kSpinSlopeSlipChange &&
-      std::abs(sinkage_m - spin.slope_sinkage_m) <= kSpinSlopeSinkageChange * spin.slope_sinkage_m;
-  if (spin.reduced && std::isfinite(forces.resisting_torque_Nm) && slope_current) {
-    spin.soil_slope_Nms = kept_slope_Nms;
-    ++spin.slope_age_steps;
-  } else if (spin.reduced && std::isfinite(forces.resisting_torque_Nm)) {
-    const double delta = kSpinRateStep * std::max({std::abs(omega), std::abs(v_x) / r,
-                                                   kSpinRateFloor_rad_s});
-    tm::ContactState perturbed = state;
-    perturbed.slip = std::clamp(tm::slip_ratio(std::max(v_x, 0.0), (omega + delta) * r), -1.0, 1.0);
-    if (v_x < 0.0) perturbed.slip = slip;
-    const double torque_perturbed_Nm =
-        tm::evaluate_wheel_soil(tm::WheelGeometry{r, spec.width_m, spec.grousers}, soil, effects,
-                                perturbed, memory, rule)
-            .resisting_torque_Nm;
-    // Spin torque -T (lateral . a) with lateral and omega both flipped when reversed, so
-    // d/dOmega = -(lateral_0 . a) dT/domega_law, lateral_0 . a = |a - (a . n) n| =
-    // lateral_length. Only its stabilising (negative) part is implicit; a positive slope (a
-    // falling torque-slip curve) stays explicit.
-    const double slope =
-        -lateral_length * (torque_perturbed_Nm - forces.resisting_torque_Nm) / delta;
-    spin.soil_slope_Nms = std::isfinite(slope) ? std::min(slope, 0.0) : 0.0;
-    spin.slope_age_steps = 1;
-    spin.slope_slip = slip;
-    spin.slope_sinkage_m = sinkage_m;
-  }
+  refresh_spin_slope(w, k, forces, memory, kept_slope_Nms);
   if (terrain.has_rut_grid()) {
-    // Footprint along the wheel's heading in the terrain plane; contact length from the entry
-    // and exit angles (the chord of the contact arc projected on the surface).
-    const Vector3d heading_t = terrain.to_terrain(heading);
-    const double length_m =
-        r * (std::sin(forces.entry_angle_rad) + std::sin(std::abs(forces.exit_angle_rad)));
+    // Footprint along the wheel's heading in the terrain plane.
+    const Vector3d heading_t = terrain.to_terrain(k.heading);
     terrain.record_contact(static_cast<int>(w), centre_t.x(), centre_t.y(),
                            std::atan2(heading_t.y(), heading_t.x()), spec.width_m,
-                           std::max(length_m, 1e-4), sinkage_m);
+                           footprint_length_m(r, forces), k.sinkage_m);
   }
   if (!std::isfinite(forces.drawbar_pull_N) || !std::isfinite(forces.lateral_force_N) ||
       !std::isfinite(forces.normal_force_N) || !std::isfinite(forces.resisting_torque_Nm)) {
@@ -948,62 +727,26 @@ void OdeRover::Impl::contact(std::size_t w, double dt_s) {
          spec.body);
     return;
   }
-  const double stiffness_N_m = (soil.n + 0.5) * forces.normal_force_N / sinkage_m;
   const double damper_Ns_m =
-      std::min(2.0 * settings.settling_damping_ratio *
-                   std::sqrt(std::max(stiffness_N_m, 0.0) * wheel_mass_share_kg),
-               kMaxDamperRatePerStep * wheel_mass_share_kg / dt_s);
-  out.damper_force_N = damper_Ns_m * state.sinkage_rate_m_s;
+      settling_damper_Ns_m(model->soil().n, forces.normal_force_N, k.sinkage_m,
+                           settings.settling_damping_ratio, model->wheel_mass_share_kg(), dt_s);
+  out.damper_force_N = damper_Ns_m * k.contact.sinkage_rate_m_s;
   const double normal_N = std::max(forces.normal_force_N + out.damper_force_N, 0.0);
   out.applied_normal_force_N = normal_N;
 
-  // Static friction (see ode_rover.hpp "Standstill"): a wheel whose rim is nearly at rest is
-  // held by an implicit zero-velocity constraint on its centre (heading and, with the lateral
-  // effect, lateral; build_sticks) whose force bound is the soil's skid resistance
-  // |DP(s = -1)| at the present sinkage; the law's tangential forces are replaced by it, the
-  // normal force stays. Whatever the carrier's speed: with the rim at rest the law's state is
-  // the skid s = -1 in either direction, whose drawbar pull is that bound, so the constraint
-  // gives the law's force while the carrier slides and holds it once the bound suffices,
-  // without the explicit force's reversal at v = 0 (a chatter of +-30 mm/s per 2 ms step that
-  // kept the planted wheels of a walking ExoTeR sliding back on a 10 deg slope, never
-  // sticking). Released as soon as the rim speed exceeds kStickSpeed_m_s.
+  // Static friction (ode_rover.hpp "Standstill"): released as soon as the rim speed exceeds
+  // kStickSpeed_m_s.
   const double rim_m_s = omega_rad_s * r;
   out.stuck = may_stick[w] != 0 && std::abs(rim_m_s) < kStickSpeed_m_s;
   if (out.stuck) {
-    // At rest the slip ratio is a ratio of round-off: the normal force is the law's at slip 0
-    // (neither driving nor skidding), the sticking bound its skid resistance at slip -1.
-    const tm::WheelGeometry geometry{r, spec.width_m, spec.grousers};
-    tm::ContactState rest = state;
-    rest.slip = 0.0;
-    rest.slip_angle_rad = 0.0;
-    const tm::WheelSoilForces at_rest = tm::evaluate_wheel_soil(geometry, soil, effects, rest, memory, rule);
-    out.forces = at_rest;
-    out.contact.slip = 0.0;
-    out.contact.slip_angle_rad = 0.0;
-    out.slip_limited = false;
-    out.slip_angle_limited = false;
-    const double rest_normal_N = std::max(at_rest.normal_force_N + out.damper_force_N, 0.0);
-    out.applied_normal_force_N = rest_normal_N;
-    tm::ContactState skid = rest;
-    skid.slip = -1.0;
-    const tm::WheelSoilForces skid_forces = tm::evaluate_wheel_soil(geometry, soil, effects, skid, memory, rule);
-    const double capacity_N = std::abs(skid_forces.drawbar_pull_N);
-    const int host_body = host[static_cast<std::size_t>(wheel_body[w])];
-    stick_rows.push_back({host_body, centre, heading, normal, capacity_N, false});
-    if (effects.lateral.enabled) {
-      stick_rows.push_back({host_body, centre, lateral, normal, capacity_N, true});
-    }
-    const Vector3d force = rest_normal_N * normal;
-    dBodyAddForceAtPos(body, force.x(), force.y(), force.z(), centre.x(), centre.y(), centre.z());
-    out.soil_power_W = force.dot(velocity);
+    hold_wheel(w, k, memory, under, body, centre, velocity);
     return;
   }
 
-  // The wrench at the centre: DP along the heading, F_y along the axle, F_z along n; the
-  // resisting torque T acts as -T about the axle (MODEL.md §1 signs, as engine/rig).
-  const Vector3d force =
-      forces.drawbar_pull_N * heading + forces.lateral_force_N * lateral + normal_N * normal;
-  Vector3d torque = -forces.resisting_torque_Nm * lateral;
+  // The wrench at the centre (wheel_contact.hpp).
+  const SoilWrench wrench = soil_wrench(forces, normal_N, k.heading, k.lateral, under.normal);
+  const Vector3d& force = wrench.force_N;
+  Vector3d torque = wrench.torque_Nm;
   dBodyAddForceAtPos(body, force.x(), force.y(), force.z(), centre.x(), centre.y(), centre.z());
   if (spin.reduced) {
     // The component about the axle turns the spin; the rest reaches the carrier through the
@@ -1016,9 +759,78 @@ void OdeRover::Impl::contact(std::size_t w, double dt_s) {
   // Power of the soil wrench: force on the centre, torque on the body, and for a reduced wheel
   // the axial torque on the spin (absolute spin rate; the explicit value, -T Omega).
   out.soil_power_W = force.dot(velocity) + torque.dot(eig(dBodyGetAngularVel(body)));
-  if (spin.reduced) out.soil_power_W += -forces.resisting_torque_Nm * lateral.dot(axle) * spin.rate_rad_s;
+  if (spin.reduced) {
+    out.soil_power_W += -forces.resisting_torque_Nm * k.lateral.dot(axle) * spin.rate_rad_s;
+  }
 }
 
+// The soil torque's slope in the spin rate for backward Euler on a reduced wheel's spin
+// (wheel_contact.hpp "Spin slope"): kept while current, else one more evaluation of the law at
+// omega + delta in the law's frame (forward difference).
+void OdeRover::Impl::refresh_spin_slope(std::size_t w, const WheelKinematics& k,
+                                        const tm::WheelSoilForces& forces,
+                                        const tm::SoilMemory& memory, double kept_slope_Nms) {
+  Spin& spin = spins[w];
+  if (!spin.reduced || !std::isfinite(forces.resisting_torque_Nm)) return;
+  const double slip = k.contact.slip;
+  if (spin_slope_current(spin.slope, settings.spin_slope_max_age_steps, slip, k.sinkage_m)) {
+    spin.soil_slope_Nms = kept_slope_Nms;
+    ++spin.slope.age_steps;
+    return;
+  }
+  const double r = chassis.wheels[w].radius_m;
+  const double delta = spin_rate_step_rad_s(k.law_spin_rate_rad_s, k.law_speed_m_s, r);
+  tm::ContactState perturbed = k.contact;
+  perturbed.slip = perturbed_slip(k.law_speed_m_s, k.law_spin_rate_rad_s, delta, r, slip);
+  const double torque_perturbed_Nm =
+      tm::evaluate_wheel_soil(model->wheels()[w].geometry, model->soil(), model->effects(),
+                              perturbed, memory, model->rule())
+          .resisting_torque_Nm;
+  spin.soil_slope_Nms =
+      spin_slope_Nms(k.lateral_length, forces.resisting_torque_Nm, torque_perturbed_Nm, delta);
+  spin.slope = SpinSlopeRecord{1, slip, k.sinkage_m};
+}
+
+// A wheel whose rim is nearly at rest (ode_rover.hpp "Standstill"): held by an implicit
+// zero-velocity constraint on its centre (heading and, with the lateral effect, lateral;
+// build_sticks) whose force bound is the soil's skid resistance |DP(s = -1)| at the present
+// sinkage; the law's tangential forces are replaced by it, the normal force stays. At rest the
+// slip ratio is a ratio of round-off: the normal force is the law's at slip 0 (neither driving
+// nor skidding), the sticking bound its skid resistance at slip -1.
+void OdeRover::Impl::hold_wheel(std::size_t w, const WheelKinematics& k,
+                                const tm::SoilMemory& memory, const SurfaceUnderWheel& under,
+                                dBodyID body, const Vector3d& centre, const Vector3d& velocity) {
+  WheelState& out = wheel_states[w];
+  const tm::WheelGeometry& geometry = model->wheels()[w].geometry;
+  tm::ContactState rest = k.contact;
+  rest.slip = 0.0;
+  rest.slip_angle_rad = 0.0;
+  const tm::WheelSoilForces at_rest =
+      tm::evaluate_wheel_soil(geometry, model->soil(), model->effects(), rest, memory, model->rule());
+  out.forces = at_rest;
+  out.contact.slip = 0.0;
+  out.contact.slip_angle_rad = 0.0;
+  out.slip_limited = false;
+  out.slip_angle_limited = false;
+  const double rest_normal_N = std::max(at_rest.normal_force_N + out.damper_force_N, 0.0);
+  out.applied_normal_force_N = rest_normal_N;
+  tm::ContactState skid = rest;
+  skid.slip = -1.0;
+  const tm::WheelSoilForces skid_forces =
+      tm::evaluate_wheel_soil(geometry, model->soil(), model->effects(), skid, memory, model->rule());
+  const double capacity_N = std::abs(skid_forces.drawbar_pull_N);
+  const Vector3d& normal = under.normal;
+  const int host_body = host[static_cast<std::size_t>(wheel_body[w])];
+  stick_rows.push_back({host_body, centre, k.heading, normal, capacity_N, false});
+  if (model->effects().lateral.enabled) {
+    stick_rows.push_back({host_body, centre, k.lateral, normal, capacity_N, true});
+  }
+  const Vector3d force = rest_normal_N * normal;
+  dBodyAddForceAtPos(body, force.x(), force.y(), force.z(), centre.x(), centre.y(), centre.z());
+  out.soil_power_W = force.dot(velocity);
+}
+
+// [O4] Static friction.
 // Static friction rows as ODE contact joints (ODE manual "Contact"): a contact joint's friction
 // row along fdir1 holds the velocity of the contact POINT (the wheel centre here) along it,
 // bounded by mu as a force when dContactApprox1 is not set, which is the Coulomb stick of
@@ -1033,11 +845,11 @@ void OdeRover::Impl::contact(std::size_t w, double dt_s) {
 // s <= 0"): such a row is left out and its bound added to the kept row most parallel to it
 // (aligned wheels resist together: their Coulomb bounds add). The LATERAL rows of six stuck
 // wheels are dependent across bodies too (six rows on the rover's few lateral degrees of
-// freedom: sideways, yaw, the bogies' roll), and ODE's Dantzig solver then gave up on the
+// freedom: sideways, yaw, the bogies' roll), on which ODE's Dantzig solver gives up the
 // step's remaining rows ("s <= 0", thousands of times in a walking ExoTeR run). Laterally a
 // wheel's carrying body is therefore held at its centre of mass, by one linear motor per body
-// with the sum of its stuck wheels' bounds (the form used before for both directions: no
-// solver failures); the heading, along which a planted wheel's leg swings, stays at the wheel.
+// with the sum of its stuck wheels' bounds (no solver failures); the heading, along which a
+// planted wheel's leg swings, stays at the wheel.
 void OdeRover::Impl::build_sticks() {
   constexpr double kInertSoftCfm = 1.0;
   // Independence of rows [d, (p - c) x d / L] (L = 1 m: lengths of a rover) by Gram–Schmidt;
@@ -1141,14 +953,20 @@ const char* OdeRover::Impl::first_nonfinite_body() const {
   return nullptr;
 }
 
-OdeRover::OdeRover(const ChassisSpec& chassis, const tm::SoilParameters& soil,
-                   const tm::EffectSet& effects, const terrain::Terrain& terrain,
-                   const RoverSettings& settings, const RoverPlacement& placement) {
-  check_inputs(chassis, soil, terrain, settings, placement);
+OdeRover::OdeRover(std::shared_ptr<const RoverModel> model, const terrain::Terrain& terrain,
+                   const RoverPlacement& placement) {
+  if (model == nullptr) throw std::invalid_argument("OdeRover: expected a rover model, found none");
+  throw_if_any(case_input_errors(terrain, placement));
   rig::ensure_ode_thread_data();
-  impl_ = std::make_unique<Impl>(chassis, soil, effects, terrain, settings);
+  impl_ = std::make_unique<Impl>(std::move(model), terrain);
   impl_->build(placement);
 }
+
+OdeRover::OdeRover(const ChassisSpec& chassis, const tm::SoilParameters& soil,
+                   const tm::EffectSet& effects, const terrain::Terrain& terrain,
+                   const RoverSettings& settings, const RoverPlacement& placement)
+    : OdeRover(checked_model(chassis, soil, effects, terrain, settings, placement), terrain,
+               placement) {}
 
 OdeRover::~OdeRover() = default;
 OdeRover::OdeRover(OdeRover&&) noexcept = default;
@@ -1156,7 +974,7 @@ OdeRover& OdeRover::operator=(OdeRover&&) noexcept = default;
 
 RoverStatus OdeRover::step() { return step(impl_->settings.time_step_s); }
 
-// [O4] One step.
+// [O5] One step.
 RoverStatus OdeRover::step(double dt_s) {
   if (!(dt_s > 0.0) || !std::isfinite(dt_s)) {
     throw std::invalid_argument("OdeRover::step: expected a finite dt > 0 s, found " + text(dt_s));
@@ -1172,17 +990,7 @@ RoverStatus OdeRover::step(double dt_s) {
     m.contact(w, dt_s);
     if (m.status != RoverStatus::ok) return m.status;
   }
-  // Differentials: penalty torque on theta_a + theta_b (chassis.hpp DifferentialSpec).
-  for (std::size_t d = 0; d < m.differential_joints.size(); ++d) {
-    const DifferentialSpec& spec = m.chassis.differentials[d];
-    dJointID a = m.joints[static_cast<std::size_t>(m.differential_joints[d].first)];
-    dJointID b = m.joints[static_cast<std::size_t>(m.differential_joints[d].second)];
-    const double sum_rad = dJointGetHingeAngle(a) + dJointGetHingeAngle(b);
-    const double sum_rate = dJointGetHingeAngleRate(a) + dJointGetHingeAngleRate(b);
-    const double torque_Nm = -spec.stiffness_Nm_rad * sum_rad - spec.damping_Nms_rad * sum_rate;
-    dJointAddHingeTorque(a, torque_Nm);
-    dJointAddHingeTorque(b, torque_Nm);
-  }
+  m.apply_differentials();
   m.prepare_actuators();
   m.prepare_spins(dt_s);
   m.collide_obstacles();
@@ -1210,26 +1018,22 @@ RoverStatus OdeRover::step(double dt_s) {
   return m.status;
 }
 
-// [O5] Actuators: set-points and torque bounds before the step, torque, current, voltage and
-// energy after it (ode_rover.hpp "Actuation"; MotorSpec in chassis.hpp for the DC motor).
-namespace {
-// Largest joint torque [N m] the drive train can apply at joint rate w [rad/s] in the direction
-// `sign` (+1 or -1): the joint rating, the current limit, and, when motoring (torque along the
-// motion), the voltage limit less the back-EMF: |tau| <= eta N k_t (V - k_t N |w|) / R.
-double torque_bound_Nm(const JointSpec& spec, double w_rad_s, double sign) {
-  const MotorSpec& m = spec.motor;
-  const double motor_speed = m.gear_ratio * w_rad_s;
-  const double to_joint = m.gear_efficiency * m.gear_ratio * m.torque_constant_Nm_A;
-  double current = m.current_limit_A;
-  if (sign * motor_speed > 0.0) {
-    current = std::min(current, std::max(0.0, (m.voltage_limit_V - m.torque_constant_Nm_A *
-                                                                        std::abs(motor_speed)) /
-                                                  m.resistance_ohm));
+// Differentials: penalty torque on theta_a + theta_b (chassis.hpp DifferentialSpec).
+void OdeRover::Impl::apply_differentials() {
+  const std::vector<std::pair<int, int>>& pairs = model->differential_joints();
+  for (std::size_t d = 0; d < pairs.size(); ++d) {
+    const DifferentialSpec& spec = chassis.differentials[d];
+    dJointID a = joints[static_cast<std::size_t>(pairs[d].first)];
+    dJointID b = joints[static_cast<std::size_t>(pairs[d].second)];
+    const double sum_rad = dJointGetHingeAngle(a) + dJointGetHingeAngle(b);
+    const double sum_rate = dJointGetHingeAngleRate(a) + dJointGetHingeAngleRate(b);
+    const double torque_Nm = -spec.stiffness_Nm_rad * sum_rad - spec.damping_Nms_rad * sum_rate;
+    dJointAddHingeTorque(a, torque_Nm);
+    dJointAddHingeTorque(b, torque_Nm);
   }
-  return std::min(spec.max_torque_Nm, to_joint * current);
 }
-}  // namespace
 
+// Set-points and torque bounds before the step (actuator.hpp).
 void OdeRover::Impl::prepare_actuators() {
   for (std::size_t j = 0; j < joints.size(); ++j) {
     Actuator& a = actuators[j];
@@ -1239,11 +1043,9 @@ void OdeRover::Impl::prepare_actuators() {
     const double w = hinge_rate(j);
     a.rate_before = w;
     if (a.control == JointControl::position) {
-      const double angle = hinge_angle(j);
-      a.rate_ref = std::clamp(a.feedforward + motor.position_gain_1_s * (a.angle_ref - angle),
-                              -motor.max_rate_rad_s, motor.max_rate_rad_s);
+      a.rate_ref = position_loop_rate_rad_s(motor, a.feedforward, a.angle_ref, hinge_angle(j));
     }
-    a.v_set = a.rate_ref + motor.speed_integral_gain_Nm_rad / motor.speed_gain_Nms_rad * a.integral;
+    a.v_set = motor_row_velocity_rad_s(motor, a.rate_ref, a.account.integral_rad);
     const double sign = a.v_set >= w ? 1.0 : -1.0;
     a.fmax = torque_bound_Nm(spec, w, sign);
     if (spin_of_joint[j] >= 0) continue;  // prepare_spins sets the carrier's angular motor
@@ -1252,23 +1054,13 @@ void OdeRover::Impl::prepare_actuators() {
   }
 }
 
-// [O6] The spin of a reduced wheel (ode_rover.hpp "Reduced wheel spin"). Backward Euler on
-//   I_s (Omega' - Omega) / dt = tau + T_0 + D (Omega' - Omega)
-// (T_0 the explicit spin torque of the soil, D <= 0 its slope in Omega, tau the motor torque)
-// gives Omega' = Omega + (tau + T_0) / M with the impedance M = (I_s - D dt) / dt. The PI law
-// of the motor row, tau = Kp (v_set - w_rel') with w_rel' = Omega' - w_c' . a, then reads
-//   tau = K_eff (u + w_c' . a),  K_eff = 1 / (1/Kp + 1/M),  u = v_set - Omega - T_0 / M,
-// linear in the carrier's end-of-step rate w_c' . a: the carrier's reaction -tau is exactly
-// an ODE motor row on the carrier with velocity -u and CFM 1/K_eff (row force
-// lambda = (c - J v') / CFM, ODE manual §3.8), bounded by FMax = the torque bound; ODE solves
-// it with the rest of the rover, so the coupling is as implicit as the hinge motor's was. A
-// passive drive hinge with friction is the same row with Kp -> infinity and v_set = 0.
+// The motor row of each reduced wheel's spin on its carrier (actuator.hpp, backward Euler).
 void OdeRover::Impl::prepare_spins(double dt_s) {
   for (std::size_t w = 0; w < spins.size(); ++w) {
     Spin& spin = spins[w];
     if (!spin.reduced) continue;
     spin.axle_start = axle_world(w);
-    spin.impedance_Nms = (spin.inertia_kg_m2 - spin.soil_slope_Nms * dt_s) / dt_s;
+    spin.impedance_Nms = spin_impedance_Nms(spin.inertia_kg_m2, spin.soil_slope_Nms, dt_s);
     spin.gain_Nms = 0.0;
     spin.offset_rad_s = 0.0;
     spin.torque_bound_Nm = 0.0;
@@ -1284,8 +1076,10 @@ void OdeRover::Impl::prepare_spins(double dt_s) {
     } else {
       spin.torque_bound_Nm = spec.friction_torque_Nm;
     }
-    spin.gain_Nms = 1.0 / (inverse_gain + 1.0 / spin.impedance_Nms);
-    spin.offset_rad_s = v_set - spin.rate_rad_s - spin.soil_torque_Nm / spin.impedance_Nms;
+    const SpinMotorRow row =
+        spin_motor_row(spin.impedance_Nms, inverse_gain, v_set, spin.rate_rad_s, spin.soil_torque_Nm);
+    spin.gain_Nms = row.gain_Nms;
+    spin.offset_rad_s = row.offset_rad_s;
     dJointSetAMotorAxis(spin.motor, 0, 1, spin.axle_start.x(), spin.axle_start.y(),
                         spin.axle_start.z());
     dJointSetAMotorParam(spin.motor, dParamVel, -spin.offset_rad_s);
@@ -1317,36 +1111,19 @@ void OdeRover::Impl::advance_spins(double dt_s) {
   }
 }
 
+// After the step: the motor row's torque tau = (v_set - w) / CFM within +-FMax (for a reduced
+// wheel the same, computed by advance_spins), and the accounts (actuator.hpp).
 void OdeRover::Impl::account_actuators(double dt_s) {
   for (std::size_t j = 0; j < joints.size(); ++j) {
     Actuator& a = actuators[j];
     if (a.control == JointControl::none || rigid[j]) continue;
     const MotorSpec& motor = chassis.joints[j].motor;
     const double w = hinge_rate(j);
-    // The motor row's torque at the end of the step: tau = (v_set - w) / CFM, within +-FMax
-    // (for a reduced wheel the same, computed by advance_spins).
     const int spin_index = spin_of_joint[j];
     const double unbounded =
         spin_index >= 0 ? spins[static_cast<std::size_t>(spin_index)].unbounded_torque_Nm
                         : motor.speed_gain_Nms_rad * (a.v_set - w);
-    a.torque = std::clamp(unbounded, -a.fmax, a.fmax);
-    // Conditional integration (anti-windup): the integral is frozen while the torque saturates.
-    if (std::abs(unbounded) < a.fmax) a.integral += (a.rate_ref - w) * dt_s;
-    // The impulse tau dt acts while the rate goes from rate_before to w: its work is
-    // tau dt (rate_before + w)/2 (the kinetic-energy change it causes), so the power and the
-    // electrical account use the step's mean rate.
-    const double w_mean = 0.5 * (a.rate_before + w);
-    // DC motor behind the gearbox (MotorSpec): motor torque, current, voltage, power.
-    const bool motoring = a.torque * w_mean >= 0.0;
-    const double motor_torque = motoring
-                                    ? a.torque / (motor.gear_efficiency * motor.gear_ratio)
-                                    : a.torque * motor.gear_efficiency / motor.gear_ratio;
-    a.current = motor_torque / motor.torque_constant_Nm_A;
-    a.voltage = motor.resistance_ohm * a.current +
-                motor.torque_constant_Nm_A * motor.gear_ratio * w_mean;
-    a.power = a.voltage * a.current;
-    a.energy += std::max(a.power, 0.0) * dt_s;
-    a.work += a.torque * w_mean * dt_s;
+    a.account = account_step(a.account, motor, unbounded, a.fmax, a.rate_ref, a.rate_before, w, dt_s);
   }
 }
 
@@ -1371,7 +1148,7 @@ void OdeRover::set_joint_velocity(int joint_index, double rate_rad_s) {
                            "' is braked (RoverSettings::rigid_joints)");
   }
   Impl::Actuator& a = m.actuators[static_cast<std::size_t>(joint_index)];
-  if (a.control != JointControl::speed) a.integral = 0.0;
+  if (a.control != JointControl::speed) a.account.integral_rad = 0.0;
   a.control = JointControl::speed;
   a.rate_ref = rate_rad_s;
 }
@@ -1392,19 +1169,10 @@ void OdeRover::set_joint_position(int joint_index, double angle_rad, double feed
                            text(angle_rad) + " rad at " + text(feedforward_rate_rad_s) + " rad/s");
   }
   Impl::Actuator& a = m.actuators[static_cast<std::size_t>(joint_index)];
-  if (a.control != JointControl::position) a.integral = 0.0;
+  if (a.control != JointControl::position) a.account.integral_rad = 0.0;
   a.control = JointControl::position;
   a.angle_ref = angle_rad;
   a.feedforward = feedforward_rate_rad_s;
-}
-
-void OdeRover::set_role_position(JointRole role, double angle_rad) {
-  for (std::size_t i = 0; i < impl_->chassis.joints.size(); ++i) {
-    const JointSpec& joint = impl_->chassis.joints[i];
-    if (joint.type == JointType::actuated_revolute && joint.role == role) {
-      set_joint_position(static_cast<int>(i), angle_rad);
-    }
-  }
 }
 
 double OdeRover::joint_angle_rad(int joint_index) const {
@@ -1441,17 +1209,9 @@ double OdeRover::wheel_carrier_spin_rad_s(std::size_t wheel_index) const {
   return omega.dot(m.axle_world(w));
 }
 
-Vec3 OdeRover::body_velocity_m_s(int body_index) const {
-  const Impl& m = *impl_;
-  if (body_index < 0 || body_index >= static_cast<int>(m.bodies.size())) {
-    throw std::invalid_argument("OdeRover::body_velocity_m_s: no body " + std::to_string(body_index));
-  }
-  return m.body_state(static_cast<std::size_t>(body_index)).com_velocity_m_s;
-}
-
 Vec3 OdeRover::centre_of_mass_m() const {
   // Over the ODE bodies: each one's position is the COM of the chassis bodies it carries and
-  // its mass their sum (build); a reduced wheel's COM is on its axle whatever its spin.
+  // its mass their sum (build_bodies); a reduced wheel's COM is on its axle whatever its spin.
   const Impl& m = *impl_;
   Vector3d sum = Vector3d::Zero();
   double mass = 0.0;
@@ -1467,13 +1227,13 @@ Vec3 OdeRover::centre_of_mass_m() const {
 
 double OdeRover::electrical_energy_J() const {
   double sum = 0.0;
-  for (const Impl::Actuator& a : impl_->actuators) sum += a.energy;
+  for (const Impl::Actuator& a : impl_->actuators) sum += a.account.energy_J;
   return sum;
 }
 
 double OdeRover::shaft_work_J() const {
   double sum = 0.0;
-  for (const Impl::Actuator& a : impl_->actuators) sum += a.work;
+  for (const Impl::Actuator& a : impl_->actuators) sum += a.account.work_J;
   return sum;
 }
 
@@ -1514,15 +1274,15 @@ RoverState OdeRover::state() const {
     joint.control = a.control;
     joint.commanded_rate_rad_s = a.rate_ref;
     joint.target_angle_rad = a.control == JointControl::position ? a.angle_ref : 0.0;
-    joint.torque_Nm = a.torque;
+    joint.torque_Nm = a.account.torque_Nm;
     joint.torque_limit_Nm = a.fmax;
-    joint.current_A = a.current;
-    joint.voltage_V = a.voltage;
-    joint.electrical_power_W = a.power;
-    joint.electrical_energy_J = a.energy;
-    joint.shaft_work_J = a.work;
-    s.electrical_energy_J += a.energy;
-    s.shaft_work_J += a.work;
+    joint.current_A = a.account.reading.current_A;
+    joint.voltage_V = a.account.reading.voltage_V;
+    joint.electrical_power_W = a.account.reading.power_W;
+    joint.electrical_energy_J = a.account.energy_J;
+    joint.shaft_work_J = a.account.work_J;
+    s.electrical_energy_J += a.account.energy_J;
+    s.shaft_work_J += a.account.work_J;
     s.joints.push_back(joint);
   }
   return s;
@@ -1531,5 +1291,6 @@ RoverState OdeRover::state() const {
 RoverStatus OdeRover::status() const { return impl_->status; }
 double OdeRover::time_s() const { return impl_->time; }
 const ChassisSpec& OdeRover::chassis() const { return impl_->chassis; }
+const std::shared_ptr<const RoverModel>& OdeRover::model() const { return impl_->model; }
 
 }  // namespace roverlab::rover

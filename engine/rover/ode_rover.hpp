@@ -1,33 +1,23 @@
-// A rover on soft soil in ODE 0.16: one world per rover instance, built from a ChassisSpec.
+// A rover on soft soil in ODE 0.16: the per-case data of a rover model (rover_model.hpp).
+// One OdeRover is one ODE world built from a shared, immutable RoverModel at a placement on its
+// own copy of the terrain; it owns everything a case changes: the ODE bodies and joints, the
+// rut grid, the controller and spin states, the energy accounts.
 //
-// MODEL.md §5: soil forces are not ODE contacts. Every step, for every wheel, the contact code
-// reads the wheel's state from ODE (hinge anchor = wheel centre, hinge axis = axle), finds its
-// sinkage below the terrain plane, its slip ratio and slip angle from the body velocities
-// (MODEL.md §1 frames; terramechanics::slip_ratio), the sinkage rate, evaluates
-// terramechanics::evaluate_wheel_soil at that state (no root finding: sinkage is a state of
-// the multibody system) and applies the force and torque to the wheel body
-// (dBodyAddForceAtPos / dBodyAddTorque); then dWorldStep.
+// Every step, for every wheel, the contact reads the wheel's centre, axle and velocities from
+// ODE, finds the local surface under it, evaluates the wheel–soil law at that state
+// (wheel_contact.hpp; docs/model.md §5) and applies the wrench to the wheel's ODE body (or its
+// carrier and spin, topology.hpp); then dWorldStep.
 //
-// Terrain (engine/terrain): the world owns a copy. The wheel's surface is the terrain's at the
-// wheel centre's terrain-frame (x, y): its height (height map minus rut depth) and normal, and
-// the rut cell's soil memory, which the law uses when the multipass effect is on; the wheel's
-// footprint (width x contact length r (sin theta_f + sin |theta_r|)) and sinkage are recorded in
-// the rut grid every step, so followers meet the ruts of the wheels ahead. Rigid obstacles are
-// ODE boxes colliding with a cylinder geom on each wheel (contact joints, Coulomb friction
-// kObstacleFriction, soft contact ERP/CFM of constants.hpp); soil and obstacle act together.
-//
-// Wheel frame (MODEL.md §1): z = terrain normal n, y = the axle projected on the terrain plane
-// (left), x = y × z (heading). Sinkage = depth of the lowest rim point of the wheel's mid-plane
-// circle below the plane. A wheel rolling backwards (v_x < 0) is evaluated in the frame turned
-// by 180 deg about n, so the law always sees forward travel; forces are mapped back.
-//
-// Settling damper: the baseline soil law is elastic in z, so a rover dropped on it would bounce
-// for ever (real soil is plastic). Each wheel in contact gets a vertical damper
-// c = 2 zeta sqrt(k m) along n, with k = (n_soil + 1/2) F_z / z (the Bekker–Wong-Reece normal
-// force grows as z^(n + 1/2) at small z, so this is dF_z/dz without extra evaluations) and m the
-// wheel's share of the rover mass, bounded by m / dt (explicit-damper stability). Its force
-// vanishes at rest and in steady driving; the total normal force is never negative (soil does
-// not pull). Set settling_damping_ratio = 0 when the dynamic_contact effect supplies damping.
+// Terrain (engine/terrain): the wheel's surface is the terrain's at the wheel centre's
+// terrain-frame (x, y): its height (height map minus rut depth) and normal, and the rut cell's
+// soil memory, which the law uses when the multipass effect is on; the wheel's footprint (width x
+// contact length) and sinkage are recorded in the rut grid every step, so followers meet the
+// ruts of the wheels ahead. Rigid obstacles are ODE boxes colliding with a cylinder geom on each
+// wheel (contact joints, Coulomb friction kObstacleFriction, soft contact ERP/CFM of
+// constants.hpp); soil and obstacle act together. A reduced wheel's cylinder rides on the
+// carrier, which does not turn with the spin, so each contact gets the rim's surface velocity
+// along the rolling direction (dContactMotion1) and the friction torque about the axle is moved
+// from the carrier to the spin one step later.
 //
 // Standstill: the law is a function of the slip ratio, which is undefined when carrier and rim
 // are both at rest; explicitly it would give the compaction resistance DP(s = 0) < 0 and let a
@@ -35,98 +25,56 @@
 // for their planted wheels only) and whose rim speed is below kStickSpeed_m_s is instead held by
 // static friction: an implicit zero-velocity constraint on the wheel centre along the heading
 // (the friction row of an ODE contact joint at that point; laterally on the carrying body's
-// centre of mass, ode_rover.cpp build_sticks) bounded by the soil's skid resistance |DP(s = -1)| (Coulomb: sticking up to
-// the sliding resistance). The normal force is the law's as always. Laterally only with the
-// lateral effect on (the soil has no side force otherwise). The carrier's speed is not part of
-// the test: with the rim at rest a sliding wheel is at s = -1 in either direction, so the bound
-// IS the law's force while it slides, and the implicit form stops it without overshoot.
-// (Formerly the carrier also had to be below kStickSpeed_m_s; a planted ExoTeR wheel arriving
-// at 30 mm/s then met the explicit skid force, +-46 N reversing with v every 2 ms step, and
-// chattered at +-30 mm/s, never sticking, sliding back at 7 mm/s on a 10 deg slope. And until
-// the braked joints the constraint was a linear motor on the carrying body's centre of mass:
-// for a wheel carried by its leg directly, as ExoTeR's middle wheels, a planted wheel then slid
-// while its leg swung.) Not modelled while held: the soil's torque about the axle (the motor
-// holds the rim anyway), and the constraint's work while the carrier slides (soil_power_W
-// counts the normal force only).
+// centre of mass, ode_rover.cpp build_sticks) bounded by the soil's skid resistance
+// |DP(s = -1)| (Coulomb: sticking up to the sliding resistance). The normal force is the law's
+// as always. Laterally only with the lateral effect on (the soil has no side force otherwise).
+// The carrier's speed is not part of the test: with the rim at rest a sliding wheel is at
+// s = -1 in either direction, so the bound IS the law's force while it slides, and the implicit
+// form stops it without overshoot (the explicit skid force, +-46 N reversing with v every 2 ms
+// step, lets a planted ExoTeR wheel arriving at 30 mm/s chatter at +-30 mm/s without ever
+// sticking). Not modelled while held: the soil's torque about the axle (the motor holds the rim
+// anyway), and the constraint's work while the carrier slides (soil_power_W counts the normal
+// force only).
 //
-// Actuation (issue 3 item 4). Every actuated hinge has a MotorSpec (chassis.hpp) and one of
-// two set-points: a SPEED (set_joint_velocity: drive wheels, brakes at 0) or a POSITION
-// (set_joint_position: steering, walking; rate set-point = feed-forward + K_pos (target -
-// angle), limited to max_rate_rad_s). The speed loop is a PI controller
-//   tau = Kp (w_ref - w) + Ki integral (w_ref - w) dt
-// realised IMPLICITLY on ODE's hinge motor row: with the row's constraint-force mixing
-// CFM = 1/Kp the row solves tau = (v_set - w_next)/CFM = Kp (v_set - w_next) at the END of the
-// step (ODE manual §3.8 "Soft constraint and constraint force mixing"; Smith, ODE 0.16
-// joint.cpp dxJointLimitMotor::addLimot: the motor row's cfm is the joint's dParamCFM), with
-// v_set = w_ref + (Ki/Kp) integral, so the proportional term is backward-Euler and stable at
-// any gain; the integral is explicit with conditional anti-windup (frozen while saturated).
-// The torque is bounded (dParamFMax) by the joint rating and the DC motor's current and voltage
-// limits at the present speed: |tau| <= eta N k_t min(I_max, (V_max - k_t N |w|)/R) when
-// motoring. After the step the applied torque is recovered as clamp(Kp (v_set - w_next)),
-// and the motor current, voltage and electrical power follow from MotorSpec; the electrical
-// energy drawn from the bus (no regeneration: negative power counts 0) and the shaft work are
-// integrated per joint.
+// Actuation (actuator.hpp): every actuated hinge has a speed set-point (set_joint_velocity:
+// drive wheels, brakes at 0) or a position set-point (set_joint_position: steering, walking);
+// the PI speed loop acts through ODE's hinge motor row, or for a reduced wheel through one
+// angular-motor row on the carrier.
 //
-// Reduced wheel spin (RoverSettings::reduced_wheel_spin, default on). Why: the dense Dantzig
-// LCP of dWorldStep dominated the step, and a wheel body on its drive hinge costs 6 of its rows
-// (5 hinge rows + the motor row) for one degree of freedom whose dynamics are a scalar ODE.
-// A wheel whose body is a leaf carried by its drive hinge alone, balanced (COM on the axle)
-// and axisymmetric about it (I = I_a a a^T + I_t (E - a a^T)), without hinge stops or a
-// differential, is therefore not an ODE body: its mass and its inertia except the spin,
-// I - I_a a a^T, are merged into the carrier's ODE body (combined mass, COM, parallel-axis
-// inertia; the ODE body's position is the merged COM), and the wheel keeps a spin state, the
-// angle relative to the carrier and the absolute rate Omega about the axle, with the inertia
-// I_s = I_a + N^2 J_r (the old model's wheel axial inertia plus reflected rotor). Euler's
-// equation about a symmetry axis, I_a dOmega/dt = tau_a, is exact for such a rotor (Goldstein,
-// Classical Mechanics, 3rd ed., §5.5, Euler's equations with I_1 = I_2), so the spin obeys
-//   I_s dOmega/dt = tau + T_soil(Omega) (+ obstacle friction torque),
-// and the carrier receives the soil force at the wheel centre, the soil torque without its
-// axial part, and the motor's reaction -tau about the axle. Per step (ode_rover.cpp [O6]):
-// the soil torque is linearised in Omega (one more law evaluation at Omega + delta, forward
-// difference; only a stabilising slope D <= 0 is used) and backward Euler with the PI law of
-// "Actuation" gives tau = K_eff (u + w_c' . a) with K_eff = 1/(1/Kp + dt/(I_s - D dt)), linear
-// in the carrier's end-of-step rate: the carrier's reaction is one ODE angular-motor row
-// (1 row instead of 6; CFM = 1/K_eff, bounded by the same torque bound), so the motor coupling
-// stays implicit as on the hinge. The torque, the integral with anti-windup, the current,
-// voltage and energy accounts are those of "Actuation". The API is unchanged: state().bodies
-// lists every chassis body (a carrier's own COM, a wheel's pose = carrier pose turned by the
-// spin angle, angular velocity = the carrier's + the relative spin rate about the axle); the
-// drive joint's angle (wrapped to [-pi, pi] like ODE's hinge angle) and rate are the spin's.
-// Neglected: the gyroscopic coupling of the spin with the carrier's rotation, a torque of
-// I_a Omega |w_c| on the carrier. For ExoMars (I_a = 0.036 kg m^2, Omega = 0.35 rad/s at
-// 5 cm/s, carrier rates <= 1 rad/s while steering) that is <= 0.012 N m against drive torques
-// of 10-60 N m: 2e-4 relative or less. (The full-body model attached N^2 J_r to the wheel and
-// so overstated the rotor's gyroscopic torque by the factor N ~ 800: the rotor's angular
-// momentum is N J_r Omega, not N^2 J_r Omega.) Measured against the full-body model
-// (tests/engine/rover/ode_rover_test.cpp, slope_climb at 2 ms): travel, slip and motor work
-// agree to 0.3 % (2.2 % on the ExoTeR 15 deg near-stall, where 1 ms and 2 ms of the full model
-// differ by 2.4 %). Rigid obstacles: the wheel's cylinder rides on the carrier, which does not
-// turn with the spin, so each contact gets the rim's surface velocity along the rolling
-// direction (dContactMotion1, see collide_obstacles) and the friction torque about the axle is
-// moved from the carrier to the spin one step later.
+// Reduced wheel spin (RoverSettings::reduced_wheel_spin, default on; topology.hpp). Why: the
+// dense Dantzig LCP of dWorldStep dominates the step, and a wheel body on its drive hinge costs
+// 6 of its rows (5 hinge rows + the motor row) for one degree of freedom whose dynamics are a
+// scalar ODE. The API is unchanged: state().bodies lists every chassis body (a carrier's own
+// COM, a wheel's pose = carrier pose turned by the spin angle, angular velocity = the carrier's
+// + the relative spin rate about the axle); the drive joint's angle (wrapped to [-pi, pi] like
+// ODE's hinge angle) and rate are the spin's. Neglected: the gyroscopic coupling of the spin
+// with the carrier's rotation, a torque of I_a Omega |w_c| on the carrier. For ExoMars
+// (I_a = 0.036 kg m^2, Omega = 0.35 rad/s at 5 cm/s, carrier rates <= 1 rad/s while steering)
+// that is <= 0.012 N m against drive torques of 10-60 N m: 2e-4 relative or less. (The
+// full-body model attaches N^2 J_r to the wheel and so overstates the rotor's gyroscopic torque
+// by the factor N ~ 800: the rotor's angular momentum is N J_r Omega, not N^2 J_r Omega.)
+// Measured against the full-body model (tests/engine/rover/ode_rover_test.cpp, slope_climb at
+// 2 ms): travel, slip and motor work agree to 0.3 % (2.2 % on the ExoTeR 15 deg near-stall,
+// where 1 ms and 2 ms of the full model differ by 2.4 %).
 //
-// Braked joints (RoverSettings::rigid_joints). Why: after the reduced wheel spin, ODE's dense
-// Dantzig LCP still dominated the step (81 rows for the ExoMars triple bogie, ~50 % of the step
-// time; its cost grows as rows^3), and in most runs the steering and walking joints never move:
-// driving holds both at the start pose, a gait holds the steering, the point turn the walking.
-// A joint that is not to move is modelled as braked: its child is rigidly merged into the
-// parent's ODE body (the same combined mass properties as for a reduced wheel, applied
-// transitively, so leg, bracket and wheel of an ExoMars corner ride on the side bogie), which
-// removes 6 LCP rows (5 hinge + 1 motor) and one body per joint: 81 -> 21 rows when driving.
-// Physics of the assumption: a self-locking brake carries the holding torque, the motor draws
-// no current and the rotor does not turn (no reflected inertia). The servo-held model instead
-// deflects by torque/stiffness of its PI loop (the integral removes it in steady state) and
-// draws the copper loss R I^2 of the holding torque; so, against the servo model, a braked run
-// differs by that deflection and reports less electrical energy (measured in
-// tests/engine/rover/fast_paths_test.cpp). A braked joint reports angle 0, rate 0, a NaN torque
-// and torque limit (its torque is carried by the brake and not computed) and zero current,
-// voltage, power and energy (its motor is unpowered);
+// Braked joints (RoverSettings::rigid_joints; topology.hpp). Why: ODE's dense Dantzig LCP
+// dominates the step (81 rows for the ExoMars triple bogie, ~50 % of the step time; its cost
+// grows as rows^3), and in most runs the steering and walking joints never move: driving holds
+// both at the start pose, a gait holds the steering, the point turn the walking. Merging each
+// child into its parent's ODE body removes 6 LCP rows (5 hinge + 1 motor) and one body per
+// joint: 81 -> 21 rows when driving. The servo-held model instead deflects by torque/stiffness
+// of its PI loop (the integral removes it in steady state) and draws the copper loss R I^2 of
+// the holding torque; so, against the servo model, a braked run differs by that deflection and
+// reports less electrical energy (measured in tests/engine/rover/fast_paths_test.cpp). A braked
+// joint reports angle 0, rate 0, a NaN torque and torque limit (its torque is carried by the
+// brake and not computed) and zero current, voltage, power and energy (its motor is unpowered);
 // commanding it to anything but its start angle is an error (std::logic_error).
 //
 // Threading (engine/rig/ode_runtime.hpp): the constructor calls ensure_ode_thread_data(); the
-// world owns its own threading implementation; use one OdeRover on one thread at a time.
-// A physical failure (non-finite state, sinkage beyond the axle, dWorldStep failure) is a
-// recorded status with the simulated time and the body's name; stepping then does nothing.
+// world owns its own threading implementation; use one OdeRover on one thread at a time (the
+// model may be shared by any number of them). A physical failure (non-finite state, sinkage
+// beyond the axle, dWorldStep failure) is a recorded status with the simulated time and the
+// body's name; stepping then does nothing.
 #pragma once
 
 #include <memory>
@@ -134,40 +82,13 @@
 #include <vector>
 
 #include "engine/rover/chassis.hpp"
-#include "engine/rover/constants.hpp"
-#include "engine/rover/terrain_plane.hpp"
+#include "engine/rover/rover_model.hpp"
 #include "engine/terrain/terrain.hpp"
-#include "engine/terramechanics/constants.hpp"
 #include "engine/terramechanics/effects.hpp"
 #include "engine/terramechanics/soil.hpp"
 #include "engine/terramechanics/wheel_soil.hpp"
 
 namespace roverlab::rover {
-
-/// Numerical and environment settings of one rover world.
-struct RoverSettings {
-  /// Default step of step() [s], > 0 (see constants.hpp).
-  double time_step_s = kDefaultTimeStep_s;
-  /// Gravity magnitude [m/s^2], >= 0, along world -z (Earth testbed by default; Mars 3.711).
-  double gravity_m_s2 = terramechanics::kStandardGravity_m_s2;
-  /// Settling damper as a fraction of critical [-], >= 0 (see the banner).
-  double settling_damping_ratio = kDefaultSettlingDampingRatio;
-  /// Gauss–Legendre nodes per contact region of the wheel–soil law, in [2, 64].
-  int nodes_per_region = terramechanics::kDefaultNodesPerRegion;
-  /// Wheel spin as a reduced coordinate (see "Reduced wheel spin"); false = every wheel is an
-  /// ODE body on its drive hinge (the reference model, 2-3 times slower).
-  bool reduced_wheel_spin = true;
-  /// Actuated steering or walking joints held rigid at their start angle (0) for the whole
-  /// life of the world, by name (see "Braked joints"): each child is merged into its parent's
-  /// ODE body. Empty = every actuated joint is servo-controlled (the reference model).
-  std::vector<std::string> rigid_joints;
-  /// Largest age [steps] >= 1 of the soil torque's slope in the spin rate before it is
-  /// evaluated again (constants.hpp kSpinSlopeMaxAgeSteps; 1 = every step, the reference).
-  int spin_slope_max_age_steps = kSpinSlopeMaxAgeSteps;
-
-  /// Every problem, one message per bad field; empty if valid.
-  [[nodiscard]] std::vector<std::string> validate() const;
-};
 
 /// Where the chassis frame goes on the terrain at t = 0: its x axis at yaw_rad from the
 /// terrain's steepest ascent (0 = facing uphill), its z axis along the plane normal, its
@@ -229,7 +150,7 @@ struct WheelState {
   double soil_power_W = 0.0;
   /// Depth of the rut this wheel met (soil memory of its cell) [m] (0 = virgin soil).
   double rut_depth_m = 0.0;
-  /// Held by static friction this step (ode_rover.hpp "Standstill").
+  /// Held by static friction this step ("Standstill").
   bool stuck = false;
   /// Number of rigid-obstacle contact points this step.
   int obstacle_contacts = 0;
@@ -278,12 +199,17 @@ struct RoverState {
   double shaft_work_J = 0.0;
 };
 
-/// One rover in its own ODE world (move-only; see the banner).
+/// One case of a rover model in its own ODE world (move-only; see the banner).
 class OdeRover {
  public:
-  /// Builds the world. The chassis must pass validate(), settings too, and the soil must suit
-  /// every wheel (k_c/b + k_phi > 0).
-  /// @throws std::invalid_argument listing every problem; std::runtime_error from ODE set-up.
+  /// Builds the world of a shared model on a copy of `terrain` at `placement`.
+  /// @throws std::invalid_argument for a null model or a bad terrain or placement (every
+  /// problem listed); std::runtime_error from ODE set-up.
+  OdeRover(std::shared_ptr<const RoverModel> model, const terrain::Terrain& terrain,
+           const RoverPlacement& placement = {});
+  /// Builds a model of its own first (RoverModel) and the world of it. The chassis must pass
+  /// validate(), settings too, and the soil must suit every wheel (k_c/b + k_phi > 0).
+  /// @throws std::invalid_argument listing every problem of the model's and the case's inputs.
   OdeRover(const ChassisSpec& chassis, const terramechanics::SoilParameters& soil,
            const terramechanics::EffectSet& effects, const terrain::Terrain& terrain,
            const RoverSettings& settings = {}, const RoverPlacement& placement = {});
@@ -298,8 +224,8 @@ class OdeRover {
   /// Advances by dt [s] > 0 (std::invalid_argument otherwise). After a failure: no-op.
   RoverStatus step(double dt_s);
 
-  /// Speed control of an actuated joint: the PI loop's rate set-point [rad/s] (see
-  /// "Actuation"; 0 = brake). @throws std::invalid_argument for a non-actuated joint or a
+  /// Speed control of an actuated joint: the PI loop's rate set-point [rad/s] (actuator.hpp;
+  /// 0 = brake). @throws std::invalid_argument for a non-actuated joint or a
   /// non-finite rate.
   void set_joint_velocity(int joint_index, double rate_rad_s);
   void set_joint_velocity(const std::string& joint_name, double rate_rad_s);
@@ -309,8 +235,6 @@ class OdeRover {
   /// a feed-forward rate [rad/s] (the target's own rate, for tracking a moving target).
   /// @throws std::invalid_argument for a non-actuated joint or non-finite values.
   void set_joint_position(int joint_index, double angle_rad, double feedforward_rate_rad_s = 0.0);
-  /// Position control of every actuated joint of this role (steering to 0 = straight ahead).
-  void set_role_position(JointRole role, double angle_rad);
 
   /// Whether wheel w may be held by static friction at standstill ("Standstill"; default
   /// true). Gaits clear it for wheels that are to roll with their swinging legs.
@@ -325,8 +249,6 @@ class OdeRover {
   /// joint's parent: leg or steering bracket), world frame: a drive-joint rate of minus this
   /// keeps the wheel from turning relative to the ground (opposite fork rotation).
   [[nodiscard]] double wheel_carrier_spin_rad_s(std::size_t wheel_index) const;
-  /// Centre of mass velocity of a body, world axes [m/s].
-  [[nodiscard]] Vec3 body_velocity_m_s(int body_index) const;
   /// Mass-weighted centre of mass of the whole rover, world axes [m].
   [[nodiscard]] Vec3 centre_of_mass_m() const;
   /// Sums over the actuated joints since t = 0 [J] (as RoverState).
@@ -337,6 +259,8 @@ class OdeRover {
   [[nodiscard]] RoverStatus status() const;
   [[nodiscard]] double time_s() const;
   [[nodiscard]] const ChassisSpec& chassis() const;
+  /// The model this world is the data of.
+  [[nodiscard]] const std::shared_ptr<const RoverModel>& model() const;
 
  private:
   struct Impl;

@@ -134,7 +134,7 @@ TEST(WheelWalkingOnRover, ExomarsTable1WalksForward) {
   // and the bogie's pitching take the rest).
   constexpr double kMinAdvance_m = 0.1;
   const rover::ChassisSpec chassis = rover::exomars_triple_bogie();
-  rover::OdeRover rover(chassis, firm_soil(), tm::EffectSet{}, rover::PlaneTerrain{});
+  rover::OdeRover rover(chassis, firm_soil(), tm::EffectSet{}, terrain::Plane{});
   LocomotionSpec spec{};
   spec.kind = LocomotionSpec::Kind::gait;
   spec.gait = exomars_table1();
@@ -209,7 +209,7 @@ TEST(WheelWalkingOnRover, ExoterGaitsWalkForward) {
   };
   for (const Case& c : {Case{"exoter_side_by_side", 9.0, 0.75}, Case{"exoter_axle_by_axle", 7.0, 0.5}}) {
     const rover::ChassisSpec chassis = rover::exoter();
-    rover::OdeRover rover(chassis, firm_soil_short_shear(), tm::EffectSet{}, rover::PlaneTerrain{});
+    rover::OdeRover rover(chassis, firm_soil_short_shear(), tm::EffectSet{}, terrain::Plane{});
     LocomotionSpec spec{};
     spec.kind = LocomotionSpec::Kind::gait;
     spec.gait = builtin_gait(c.gait);
@@ -238,7 +238,7 @@ TEST(WheelWalkingOnRover, SideBySideWithMeasuredRollingOnlyYaws) {
   // their axles do, so the standing side's push turns the body about the free side instead of
   // carrying it forward, and the next phase turns it back.
   const rover::ChassisSpec chassis = rover::exoter();
-  rover::OdeRover rover(chassis, firm_soil_short_shear(), tm::EffectSet{}, rover::PlaneTerrain{});
+  rover::OdeRover rover(chassis, firm_soil_short_shear(), tm::EffectSet{}, terrain::Plane{});
   LocomotionSpec spec{};
   spec.kind = LocomotionSpec::Kind::gait;
   spec.gait = exoter_side_by_side();
@@ -273,7 +273,7 @@ TEST(WheelWalkingOnRover, SideBySideWithMeasuredRollingOnlyYaws) {
 TEST(LocomotionOnRover, DriveAndTractionControl) {
   const rover::ChassisSpec chassis = rover::exoter();
   for (bool traction : {false, true}) {
-    rover::OdeRover rover(chassis, firm_soil_short_shear(), tm::EffectSet{}, rover::PlaneTerrain{});
+    rover::OdeRover rover(chassis, firm_soil_short_shear(), tm::EffectSet{}, terrain::Plane{});
     LocomotionSpec spec{};
     spec.speed_m_s = 0.05;
     spec.traction.enabled = traction;
@@ -313,7 +313,7 @@ TEST(LocomotionOnRover, DriveAndTractionControl) {
 
 TEST(LocomotionOnRover, PointTurnYawsLeft) {
   const rover::ChassisSpec chassis = rover::exomars_triple_bogie();
-  rover::OdeRover rover(chassis, firm_soil(), tm::EffectSet{}, rover::PlaneTerrain{});
+  rover::OdeRover rover(chassis, firm_soil(), tm::EffectSet{}, terrain::Plane{});
   LocomotionSpec spec{};
   spec.kind = LocomotionSpec::Kind::point_turn;
   spec.yaw_rate_rad_s = 10.0 * kDeg;

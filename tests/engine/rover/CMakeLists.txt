@@ -6,3 +6,10 @@ roverlab_add_test(rover_test
   SOURCES chassis_test.cpp builtin_designs_test.cpp ode_rover_test.cpp actuation_test.cpp
           fast_paths_test.cpp
   LIBS roverlab_rover roverlab_locomotion)
+
+# The pure pieces of the rover (merged topology and mass properties, wheel contact kinematics
+# and wrench, actuator laws and motor accounts) against hand calculations, and the model/data
+# split (cases of one shared model equal rovers built on their own).
+roverlab_add_test(rover_pieces_test
+  SOURCES topology_test.cpp wheel_contact_test.cpp actuator_test.cpp rover_model_test.cpp
+  LIBS roverlab_rover)

@@ -69,7 +69,7 @@ TEST(Actuation, ImplicitPiMatchesItsTorque) {
   // rotor inertia N^2 J_r would add to the child bodies' spin).
   ChassisSpec chassis = exoter();
   for (JointSpec& j : chassis.joints) j.motor.rotor_inertia_kg_m2 = 0.0;
-  OdeRover rover(chassis, soil(), tm::EffectSet{}, PlaneTerrain{}, weightless(), in_the_air());
+  OdeRover rover(chassis, soil(), tm::EffectSet{}, terrain::Plane{}, weightless(), in_the_air());
   rover.set_role_velocity(JointRole::drive, 3.0);
   rover.set_joint_position(rover.chassis().joint_index("walk_front_left"), 0.3);
   for (int k = 0; k < 1500; ++k) ASSERT_EQ(rover.step(), RoverStatus::ok);
@@ -81,7 +81,7 @@ TEST(Actuation, ImplicitPiMatchesItsTorque) {
 }
 
 TEST(Actuation, SpeedLoopReachesItsSetPoint) {
-  OdeRover rover(exoter(), soil(), tm::EffectSet{}, PlaneTerrain{}, weightless(), in_the_air());
+  OdeRover rover(exoter(), soil(), tm::EffectSet{}, terrain::Plane{}, weightless(), in_the_air());
   const int drive = rover.chassis().joint_index("drive_front_left");
   rover.set_joint_velocity(drive, 2.0);
   double max_torque = 0.0;
@@ -99,7 +99,7 @@ TEST(Actuation, VoltageLimitCapsTheSpeed) {
   const int drive = chassis.joint_index("drive_front_left");
   const MotorSpec& m = chassis.joints[static_cast<std::size_t>(drive)].motor;
   const double no_load_rad_s = m.voltage_limit_V / (m.torque_constant_Nm_A * m.gear_ratio);
-  OdeRover rover(chassis, soil(), tm::EffectSet{}, PlaneTerrain{}, weightless(), in_the_air());
+  OdeRover rover(chassis, soil(), tm::EffectSet{}, terrain::Plane{}, weightless(), in_the_air());
   rover.set_joint_velocity(drive, 3.0 * no_load_rad_s);
   bool power_ok = true;
   for (int k = 0; k < 3000; ++k) {
@@ -121,7 +121,7 @@ TEST(Actuation, VoltageLimitCapsTheSpeed) {
 }
 
 TEST(Actuation, PositionLoopTracksAWalkingTarget) {
-  OdeRover rover(exoter(), soil(), tm::EffectSet{}, PlaneTerrain{}, weightless(), in_the_air());
+  OdeRover rover(exoter(), soil(), tm::EffectSet{}, terrain::Plane{}, weightless(), in_the_air());
   const int walk = rover.chassis().joint_index("walk_rear_right");
   const double target = 20.0 * std::numbers::pi / 180.0;
   rover.set_joint_position(walk, target);
@@ -135,7 +135,7 @@ TEST(Actuation, BrakedWheelHoldsPositionOnASlope) {
   // after settling (integral action: PI on rate = PD on angle, no steady creep of the motor).
   tm::SoilParameters firm = soil();
   firm.k_phi *= 10.0;
-  PlaneTerrain slope{15.0 * std::numbers::pi / 180.0, 0.0};
+  terrain::Plane slope{15.0 * std::numbers::pi / 180.0, 0.0};
   OdeRover rover(exoter(), firm, tm::EffectSet{}, slope);
   for (int k = 0; k < 1000; ++k) ASSERT_EQ(rover.step(), RoverStatus::ok);
   const RoverState a = rover.state();

@@ -146,9 +146,9 @@ void print(const std::string& what, const DriveOutcome& o) {
 
 TEST(BrakedJoints, ReportTheServoModelsStartPose) {
   const ChassisSpec chassis = exomars_triple_bogie();
-  const OdeRover servo(chassis, soil("mit_dry_sand_tuned"), tm::EffectSet{}, PlaneTerrain{},
+  const OdeRover servo(chassis, soil("mit_dry_sand_tuned"), tm::EffectSet{}, terrain::Plane{},
                        braked_settings(chassis, false));
-  const OdeRover braked(chassis, soil("mit_dry_sand_tuned"), tm::EffectSet{}, PlaneTerrain{},
+  const OdeRover braked(chassis, soil("mit_dry_sand_tuned"), tm::EffectSet{}, terrain::Plane{},
                         braked_settings(chassis, true));
   expect_same_pose(servo, braked);
   const RoverState b = braked.state();
@@ -218,7 +218,7 @@ TEST(BrakedJoints, WalkLikeTheServoHeldModel) {
         settings.rigid_joints.push_back(chassis.joints[static_cast<std::size_t>(j)].name);
       }
     }
-    OdeRover rover(chassis, exoter_sand(), tm::EffectSet{}, PlaneTerrain{}, settings);
+    OdeRover rover(chassis, exoter_sand(), tm::EffectSet{}, terrain::Plane{}, settings);
     while (rover.time_s() < 1.0 - 1e-12) EXPECT_EQ(rover.step(), RoverStatus::ok);
     const double x0 = rover.centre_of_mass_m().x;
     const double t0 = rover.time_s();
@@ -244,7 +244,7 @@ TEST(BrakedJoints, RejectBadNamesAndMovingCommands) {
     RoverSettings settings{};
     settings.rigid_joints = std::move(names);
     try {
-      OdeRover rover(chassis, sand, tm::EffectSet{}, PlaneTerrain{}, settings);
+      OdeRover rover(chassis, sand, tm::EffectSet{}, terrain::Plane{}, settings);
     } catch (const std::invalid_argument& e) {
       return std::string(e.what());
     }
@@ -266,7 +266,7 @@ TEST(BrakedJoints, RejectBadNamesAndMovingCommands) {
 
   RoverSettings settings{};
   settings.rigid_joints = {walking};
-  OdeRover rover(chassis, sand, tm::EffectSet{}, PlaneTerrain{}, settings);
+  OdeRover rover(chassis, sand, tm::EffectSet{}, terrain::Plane{}, settings);
   const int j = chassis.joint_index(walking);
   EXPECT_NO_THROW(rover.set_joint_position(j, 0.0));  // holding the start angle: no command
   EXPECT_THROW(rover.set_joint_position(j, 0.1), std::logic_error);

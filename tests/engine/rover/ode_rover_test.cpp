@@ -145,7 +145,7 @@ std::vector<double> triple_bogie_loads(const ChassisSpec& c) {
 void check_static_load_sharing(const ChassisSpec& chassis, double time_step_s) {
   RoverSettings settings{};
   settings.time_step_s = time_step_s;
-  OdeRover rover(chassis, stiff_soil(), tm::EffectSet{}, PlaneTerrain{}, settings);
+  OdeRover rover(chassis, stiff_soil(), tm::EffectSet{}, terrain::Plane{}, settings);
   ASSERT_TRUE(run_until(rover, 2.0)) << failure_text(rover);
   const std::vector<double> loads = mean_normal_forces(rover, 1.0);
   ASSERT_EQ(loads.size(), 6u) << failure_text(rover);
@@ -171,7 +171,7 @@ TEST(OdeRover, StaticLoadSharingExomars) {
 TEST(OdeRover, SettlesOnSoftSoilAtTheQuasiStaticSinkage) {
   const ChassisSpec chassis = exomars_triple_bogie();
   const tm::SoilParameters soil = soft_soil();
-  OdeRover rover(chassis, soil, tm::EffectSet{}, PlaneTerrain{});
+  OdeRover rover(chassis, soil, tm::EffectSet{}, terrain::Plane{});
   ASSERT_TRUE(run_until(rover, 3.0)) << failure_text(rover);
   const std::vector<double> loads = mean_normal_forces(rover, 0.5);
   ASSERT_EQ(loads.size(), 6u) << failure_text(rover);
@@ -200,7 +200,7 @@ TEST(OdeRover, DrivesStraightWithSlipInZeroOne) {
   for (WheelSpec& w : chassis.wheels) w.grousers = {18, 0.01, 0.15};
   tm::EffectSet effects{};
   effects.grousers.enabled = true;
-  OdeRover rover(chassis, soft_soil(), effects, PlaneTerrain{});
+  OdeRover rover(chassis, soft_soil(), effects, terrain::Plane{});
   ASSERT_TRUE(run_until(rover, 1.0)) << failure_text(rover);  // settle first
   const double start_x_m = rover.state().bodies[0].com_position_m.x;
   // 0.05 m/s rim speed (ExoMars-class rovers drive at a few cm/s).
@@ -225,7 +225,7 @@ TEST(OdeRover, RecordsSinkageBeyondAxleAsAStatus) {
   tm::SoilParameters mud = soft_soil();
   mud.k_c = 0.0;
   mud.k_phi *= 1e-5;  // far too soft for 240 kg
-  OdeRover rover(exomars_triple_bogie(), mud, tm::EffectSet{}, PlaneTerrain{});
+  OdeRover rover(exomars_triple_bogie(), mud, tm::EffectSet{}, terrain::Plane{});
   EXPECT_FALSE(run_until(rover, 5.0));
   const RoverState s = rover.state();
   EXPECT_EQ(s.status, RoverStatus::sinkage_beyond_axle);
@@ -237,7 +237,7 @@ TEST(OdeRover, RecordsSinkageBeyondAxleAsAStatus) {
 TEST(OdeRover, RejectsAnInvalidChassis) {
   ChassisSpec bad = exoter();
   bad.wheels[0].radius_m = 0.0;
-  EXPECT_THROW(OdeRover(bad, soft_soil(), tm::EffectSet{}, PlaneTerrain{}), std::invalid_argument);
+  EXPECT_THROW(OdeRover(bad, soft_soil(), tm::EffectSet{}, terrain::Plane{}), std::invalid_argument);
 }
 
 // Reduced wheel spin (ode_rover.hpp): the same rover with every wheel an ODE body on its drive
@@ -253,8 +253,8 @@ RoverSettings with_reduced_spin(bool reduced) {
 
 TEST(OdeRover, ReducedSpinReportsTheFullModelsStartPose) {
   const ChassisSpec chassis = exomars_triple_bogie();
-  const OdeRover full(chassis, soft_soil(), tm::EffectSet{}, PlaneTerrain{}, with_reduced_spin(false));
-  const OdeRover reduced(chassis, soft_soil(), tm::EffectSet{}, PlaneTerrain{}, with_reduced_spin(true));
+  const OdeRover full(chassis, soft_soil(), tm::EffectSet{}, terrain::Plane{}, with_reduced_spin(false));
+  const OdeRover reduced(chassis, soft_soil(), tm::EffectSet{}, terrain::Plane{}, with_reduced_spin(true));
   expect_same_pose(full, reduced);
 }
 
@@ -268,7 +268,7 @@ TEST(OdeRover, ReducedSpinDrivesLikeTheFullModel) {
     std::vector<double> slips, rates;
   };
   auto drive = [&](bool reduced) {
-    OdeRover rover(chassis, soft_soil(), effects, PlaneTerrain{}, with_reduced_spin(reduced));
+    OdeRover rover(chassis, soft_soil(), effects, terrain::Plane{}, with_reduced_spin(reduced));
     EXPECT_TRUE(run_until(rover, 1.0)) << failure_text(rover);
     const double start_x_m = rover.state().bodies[0].com_position_m.x;
     rover.set_role_velocity(JointRole::drive, 0.05 / chassis.wheels[0].radius_m);
@@ -336,7 +336,7 @@ TEST(OdeRover, ReducedSpinClimbsAStepLikeTheFullModel) {
 // Reports rover_step_us: median wall time of one step of the 6-wheel ExoMars rover on soft soil
 // at the default step, and the real-time factor. A report, not a timed assertion (DESIGN.md).
 TEST(OdeRover, StepTimingReport) {
-  OdeRover rover(exomars_triple_bogie(), soft_soil(), tm::EffectSet{}, PlaneTerrain{});
+  OdeRover rover(exomars_triple_bogie(), soft_soil(), tm::EffectSet{}, terrain::Plane{});
   rover.set_role_velocity(JointRole::drive, 0.05 / 0.1425);
   ASSERT_TRUE(run_until(rover, 0.5)) << failure_text(rover);
   std::vector<double> step_us;

@@ -1,12 +1,9 @@
-// Tests of terrain::Plane (engine/terrain/plane.hpp): the numbers of the former
-// rover::PlaneTerrain, which is now an alias of it.
+// Tests of terrain::Plane (engine/terrain/plane.hpp): its normal, ascent and heights.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
-#include <type_traits>
 
-#include "engine/rover/terrain_plane.hpp"
 #include "engine/terrain/plane.hpp"
 
 namespace roverlab::terrain {
@@ -14,14 +11,6 @@ namespace {
 
 // Round-off of one sin/cos product [-]: a few ulp of 1.
 constexpr double kRoundOff = 1e-15;
-
-TEST(TerrainPlane, IsTheRoverPlaneTerrain) {
-  static_assert(std::is_same_v<rover::PlaneTerrain, Plane>);
-  static_assert(std::is_aggregate_v<Plane>);
-  const rover::PlaneTerrain old_style{0.25, 0.0};  // how studies and the rover build it
-  EXPECT_EQ(old_style.slope_rad, 0.25);
-  EXPECT_EQ(old_style.heading_rad, 0.0);
-}
 
 TEST(TerrainPlane, LevelPlaneIsWorldAxes) {
   const Plane plane{};
