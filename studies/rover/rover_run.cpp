@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <numbers>
 
 #include "engine/terrain/terrain_json.hpp"
@@ -140,6 +141,24 @@ void check_rover_common(const RoverCommon& common, ErrorSink& sink) {
              "wheels meet the ruts of the wheels ahead through it)",
              "no rut grid");
   }
+}
+
+std::shared_ptr<const rover::RoverModel> make_rover_model(const RoverCommon& common) {
+  const rover::ChassisSpec& chassis = common.rover.chassis;
+  rover::RoverSettings settings{};
+  settings.time_step_s = common.time_step_s;
+  settings.gravity_m_s2 = common.gravity_m_s2;
+  settings.nodes_per_region = common.model.nodes_per_region;
+  if (common.brake_held_joints) {
+    locomotion::LocomotionSpec loco = common.locomotion;
+    loco.speed_m_s = mean_rim_speed_m_s(common);
+    const locomotion::LocomotionController controller(chassis, loco);
+    for (int j : controller.held_joints()) {
+      settings.rigid_joints.push_back(chassis.joints[static_cast<std::size_t>(j)].name);
+    }
+  }
+  return std::make_shared<const rover::RoverModel>(chassis, common.soil.parameters, common.effects,
+                                                   settings);
 }
 
 void write_rover_common(const RoverCommon& common, Json& out) {
@@ -347,21 +366,12 @@ RunMetrics run_rover(const RoverCommon& common, const RunOptions& options) {
   for (const terrain::RigidBox& box : options.extra_obstacles) features.obstacles.push_back(box);
   const terrain::Terrain ground(terrain::Plane{options.slope_rad, 0.0}, features,
                                 common.effects.multipass);
-  rover::RoverSettings settings{};
-  settings.time_step_s = common.time_step_s;
-  settings.gravity_m_s2 = common.gravity_m_s2;
-  settings.nodes_per_region = common.model.nodes_per_region;
   locomotion::LocomotionSpec loco = common.locomotion;
   loco.speed_m_s = mean_rim_speed_m_s(common);
   locomotion::LocomotionController controller(chassis, loco);
-  if (common.brake_held_joints) {
-    for (int j : controller.held_joints()) {
-      settings.rigid_joints.push_back(chassis.joints[static_cast<std::size_t>(j)].name);
-    }
-  }
   rover::RoverPlacement placement{};
   placement.yaw_rad = common.heading_rad;
-  rover::OdeRover rover(chassis, common.soil.parameters, common.effects, ground, settings,
+  rover::OdeRover rover(common.rover_model ? common.rover_model : make_rover_model(common), ground,
                         placement);
 
   // Directions in the slope plane (world axes): ascent a, heading h, left of the heading l.

@@ -21,8 +21,9 @@
 //            k-th step (k >= 1 a whole number; absent = no series, the default)
 //
 // One run (run_rover):
-//   1. Build the OdeRover on the plane (slope, heading), lowest rim point on the surface at the
-//      placement, drive motors braking (speed 0), steering and walking holding the start pose.
+//   1. Build the OdeRover of the study's rover model (make_rover_model, once per study) on the
+//      plane (slope, heading), lowest rim point on the surface at the placement, drive motors
+//      braking (speed 0), steering and walking holding the start pose.
 //   2. SETTLE for settle_time_s (braked): the wheels sink to their static sinkage.
 //   3. RUN the locomotion controller for duration_s (a step command at t = 0).
 //   Metrics are from the run phase, relative to the settled state; "last half" metrics use the
@@ -48,6 +49,7 @@
 #pragma once
 
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -145,6 +147,9 @@ struct RoverCommon {
   /// "held_joints": the idle steering and walking joints braked (rigid) or servo-held.
   bool brake_held_joints = true;
   SeriesSettings series{};
+  /// The rover model of these keys (make_rover_model), built once when the study is read and
+  /// shared by all its runs; null: run_rover builds one for its run.
+  std::shared_ptr<const rover::RoverModel> rover_model;
 };
 
 /// Defaults a study type gives the common keys.
@@ -167,6 +172,11 @@ void read_rover_common(input::FieldReader& reader, const RoverCommonDefaults& de
 /// Cross-checks (soil with every wheel, locomotion on the chassis, multipass needs a rut grid);
 /// call when the reading had no errors.
 void check_rover_common(const RoverCommon& common, input::ErrorSink& sink);
+/// The rover model of the common keys: chassis, soil, effects, time step, gravity, quadrature
+/// and the braked idle joints of the locomotion (with "held_joints": "braked"); everything a
+/// run needs except the terrain (slope, obstacles) and the placement, which are the case's.
+/// Call after check_rover_common found no errors. @throws std::invalid_argument (RoverModel).
+[[nodiscard]] std::shared_ptr<const rover::RoverModel> make_rover_model(const RoverCommon& common);
 /// Resolved JSON of the common keys into `out`.
 void write_rover_common(const RoverCommon& common, input::Json& out);
 

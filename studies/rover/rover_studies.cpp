@@ -330,6 +330,7 @@ RoverStudySpec read_rover_study_spec(RoverStudyKind kind, const Json& document,
   }
   if (kind != RoverStudyKind::cross_hill) spec.slopes_rad = {0.0};
   sink.throw_if_any();
+  spec.common.rover_model = make_rover_model(spec.common);
   return spec;
 }
 

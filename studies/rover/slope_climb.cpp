@@ -60,6 +60,7 @@ SlopeClimbSpec read_slope_climb_spec(const Json& document, const std::string& fi
   reader.finish();
   if (sink.empty()) check_rover_common(spec.common, sink);
   sink.throw_if_any();
+  spec.common.rover_model = make_rover_model(spec.common);
   return spec;
 }
 
