@@ -1,5 +1,6 @@
-# engine/rover: chassis description -> one ODE world per rover; wheel–soil contact per wheel
-# (MODEL.md §5). ODE is a private dependency: no public header of this module includes it.
+# engine/rover: chassis description -> rover model (once per study) -> one ODE world per case;
+# wheel–soil contact per wheel (docs/model.md §5). ODE is a private dependency: no public
+# header of this module includes it.
 add_library(roverlab_rover
   chassis.cpp
   builtin_designs.cpp

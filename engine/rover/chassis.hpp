@@ -3,7 +3,7 @@
 //
 // A chassis is a tree of rigid bodies joined by hinges (or welded), with wheels on some of the
 // bodies. Everything is given in the CHASSIS FRAME at the START POSE: x forward, y left, z up
-// (MODEL.md §1 wheel-frame axes for a rover facing +x), every joint angle zero. ode_rover.hpp
+// (docs/model.md §1 wheel-frame axes for a rover facing +x), every joint angle zero. ode_rover.hpp
 // places that frame on the terrain. The start pose is therefore the zero of every joint angle,
 // and joint limits must contain 0.
 //
@@ -92,7 +92,7 @@ struct JointLimits {
 };
 
 /// The drive train of an actuated hinge: a brushed DC motor behind a gearbox, and its
-/// controller gains (ode_rover.hpp "Actuation" for the control law and the energy account).
+/// controller gains (actuator.hpp for the control law and the energy account).
 /// DC motor (e.g. Hughes, "Electric Motors and Drives", 4th ed., ch. 3): armature current
 /// I = tau_m / k_t, back-EMF k_t omega_m (SI: k_e = k_t), terminal voltage V = R I + k_t omega_m;
 /// gearbox ratio N (omega_m = N omega_joint) and efficiency eta (tau_joint = eta N tau_m when
@@ -110,8 +110,8 @@ struct MotorSpec {
   double gear_ratio = 100.0;
   double gear_efficiency = 0.7;
   /// Rotor inertia J_r [kg m^2] >= 0. The rotor turns N times faster than the joint, so it adds
-  /// N^2 J_r to the child body's inertia about the joint axis (reflected inertia; ode_rover.cpp
-  /// [O2]); for a high-ratio wheel drive it exceeds the wheel's own spin inertia.
+  /// N^2 J_r to the child body's inertia about the joint axis (reflected inertia;
+  /// topology.hpp); for a high-ratio wheel drive it exceeds the wheel's own spin inertia.
   double rotor_inertia_kg_m2 = 3.33e-6;
   /// PI speed controller on the joint rate: tau = Kp e + Ki integral(e dt), e = rate error.
   /// Kp [N m s/rad] > 0, Ki [N m/rad] >= 0.
@@ -166,7 +166,7 @@ struct WheelSpec {
 
 /// A differential (MER rocker-bogie): the hinge angles of joint_a and joint_b are held
 /// opposite, theta_a + theta_b = 0, by a stiff torsional spring-damper on their sum (a penalty
-/// form, documented in ode_rover.cpp; ODE has no joint-coupling constraint).
+/// form applied every step by OdeRover; ODE has no joint-coupling constraint).
 struct DifferentialSpec {
   std::string name;
   std::string joint_a;

@@ -6,16 +6,16 @@
 namespace roverlab::rover {
 
 /// Default fixed step of dWorldStep [s]. dWorldStep (exact Dantzig LCP), not QuickStep
-/// (DESIGN.md "Data flow": QuickStep is not reproducible across parallel worlds). The soil
+/// (docs/architecture.md "Data flow": QuickStep is not reproducible across parallel worlds). The soil
 /// force is explicit in the step, so the step must resolve (a) the wheel's vertical mode on the
 /// soil, omega_n = sqrt(k / m), k ~ (n + 1/2) W / z: a 40 kg share on 2 cm of sand gives
 /// omega_n ~ 40 rad/s, omega_n dt = 0.08; and (b) the wheel-spin mode under the soil torque,
 /// dT/domega / I_spin, where I_spin includes the motor's reflected rotor inertia N^2 J_r
-/// (MotorSpec). Measured (ExoTeR, es3_sand with K = 4.2 mm, slopes 0/10/15 deg, 10 s drive):
-/// 2 ms reproduces the 1 ms slips to < 1e-9 and the motor work to 0.03 %; 5 ms shifts the level
-/// slip from 0.051 to 0.079. Without the reflected inertia already 2 ms failed (level slip
-/// 0.15): the wheel's bare spin inertia is too small for an explicit soil torque.
-/// With the reduced wheel spin (ode_rover.hpp; spin torque implicit) re-measured at 1/2/5 ms,
+/// (MotorSpec). Measured with the full-body model (ExoTeR, es3_sand with K = 4.2 mm, slopes
+/// 0/10/15 deg, 10 s drive): 2 ms reproduces the 1 ms slips to < 1e-9 and the motor work to
+/// 0.03 %; 5 ms shifts the level slip from 0.051 to 0.079. Without the reflected inertia 2 ms
+/// fails (level slip 0.15): the wheel's bare spin inertia is too small for an explicit soil
+/// torque. With the reduced wheel spin (topology.hpp; spin torque implicit) at 1/2/5 ms,
 /// ExoTeR as above and ExoMars on cloddy at 3.711 m/s^2: 2 ms reproduces 1 ms to 0.05 % in slip,
 /// progress, sinkage and motor work (except the near-stalled 15 deg cases, whose progress
 /// differs by 2.2 % (ExoTeR) and 49 % (ExoMars, 12 vs 24 mm) already between 1 and 2 ms); 5 ms
@@ -46,7 +46,7 @@ inline constexpr double kStickSpeed_m_s = 5.0e-3;
 /// wheel sliding sideways beyond 85 deg is evaluated at 85 deg and flagged in WheelState.
 inline constexpr double kMaxSlipAngle_rad = 85.0 * std::numbers::pi / 180.0;
 
-/// Reduced wheel spin (ode_rover.hpp "Reduced wheel spin"). A wheel is a reduced coordinate
+/// Reduced wheel spin (topology.hpp). A wheel is a reduced coordinate
 /// only if it is a balanced axisymmetric rotor: COM within kRotorBalanceTolerance r of the axle
 /// and its inertia tensor within kRotorBalanceTolerance trace(I) (Frobenius norm) of
 /// I_a a a^T + I_t (E - a a^T) [-]. 1e-9 admits round-off of the CAD numbers, nothing physical.
@@ -60,7 +60,7 @@ inline constexpr double kRotorBalanceTolerance = 1.0e-9;
 inline constexpr double kSpinRateStep = 1.0e-4;
 inline constexpr double kSpinRateFloor_rad_s = 1.0e-3;
 
-/// Refresh of that slope (ode_rover.cpp contact(), a W-method Jacobian): at least every
+/// Refresh of that slope (wheel_contact.hpp "Spin slope", a W-method Jacobian): at least every
 /// kSpinSlopeMaxAgeSteps steps [-] (10 = 20 ms at the default step, shorter than the spin and
 /// vertical modes' periods, >= 150 ms), and whenever the slip has moved by more than
 /// kSpinSlopeSlipChange [-] or the sinkage by more than kSpinSlopeSinkageChange of itself [-]

@@ -266,7 +266,21 @@ struct OdeRover::Impl {
   void build_sticks();
   void collect_obstacle_torques();
 
+  // What contact() read of a wheel in contact: its ODE body (or carrier), centre, axle and
+  // centre velocity (world), the centre in the terrain frame, the surface under it and the
+  // soil memory of its rut cell.
+  struct WheelSample {
+    dBodyID body = nullptr;
+    Vector3d centre = Vector3d::Zero();
+    Vector3d axle = Vector3d::Zero();
+    Vector3d velocity = Vector3d::Zero();
+    Vector3d centre_t = Vector3d::Zero();
+    SurfaceUnderWheel under{};
+    tm::SoilMemory memory{};
+  };
   void contact(std::size_t w, double dt_s);
+  void soil_contact(std::size_t w, const WheelSample& sample, const WheelKinematics& k,
+                    double kept_slope_Nms, double dt_s);
   void refresh_spin_slope(std::size_t w, const WheelKinematics& k,
                           const tm::WheelSoilForces& forces, const tm::SoilMemory& memory,
                           double kept_slope_Nms);
@@ -644,7 +658,6 @@ void OdeRover::Impl::collect_obstacle_torques() {
 // [O3] One wheel: state from ODE, the law, the wrench. Records a failure on a bad state.
 void OdeRover::Impl::contact(std::size_t w, double dt_s) {
   const WheelSpec& spec = chassis.wheels[w];
-  const tm::WheelGeometry& geometry = model->wheels()[w].geometry;
   Spin& spin = spins[w];
   // The wrench goes to the wheel's ODE body, or to the carrier and the spin (reduced wheel).
   dBodyID body = bodies[static_cast<std::size_t>(host[static_cast<std::size_t>(wheel_body[w])])];
@@ -703,10 +716,27 @@ void OdeRover::Impl::contact(std::size_t w, double dt_s) {
   out.contact = k.contact;
   out.slip_limited = k.slip_limited;
   out.slip_angle_limited = k.slip_angle_limited;
+  const WheelSample sample{body, centre, axle, velocity, centre_t, under, surface.memory};
+  soil_contact(w, sample, k, kept_slope_Nms, dt_s);
+}
 
-  // The law (no root finding), then the settling damper along n.
+// [O3] The law at the wheel's state (no root finding), the settling damper along n, and the
+// wrench on the ODE body (or the hold of static friction).
+void OdeRover::Impl::soil_contact(std::size_t w, const WheelSample& sample,
+                                  const WheelKinematics& k, double kept_slope_Nms, double dt_s) {
+  const WheelSpec& spec = chassis.wheels[w];
+  const tm::WheelGeometry& geometry = model->wheels()[w].geometry;
+  Spin& spin = spins[w];
+  WheelState& out = wheel_states[w];
+  const double r = spec.radius_m;
+  dBodyID body = sample.body;
+  const Vector3d& centre = sample.centre;
+  const Vector3d& axle = sample.axle;
+  const Vector3d& velocity = sample.velocity;
+  const Vector3d& centre_t = sample.centre_t;
+  const double omega_rad_s = out.angular_speed_rad_s;
   const tm::SoilMemory memory =
-      model->effects().multipass.enabled ? surface.memory : tm::SoilMemory{};
+      model->effects().multipass.enabled ? sample.memory : tm::SoilMemory{};
   const tm::WheelSoilForces forces = tm::evaluate_wheel_soil(
       geometry, model->soil(), model->effects(), k.contact, memory, model->rule());
   out.forces = forces;
@@ -739,12 +769,13 @@ void OdeRover::Impl::contact(std::size_t w, double dt_s) {
   const double rim_m_s = omega_rad_s * r;
   out.stuck = may_stick[w] != 0 && std::abs(rim_m_s) < kStickSpeed_m_s;
   if (out.stuck) {
-    hold_wheel(w, k, memory, under, body, centre, velocity);
+    hold_wheel(w, k, memory, sample.under, body, centre, velocity);
     return;
   }
 
   // The wrench at the centre (wheel_contact.hpp).
-  const SoilWrench wrench = soil_wrench(forces, normal_N, k.heading, k.lateral, under.normal);
+  const SoilWrench wrench =
+      soil_wrench(forces, normal_N, k.heading, k.lateral, sample.under.normal);
   const Vector3d& force = wrench.force_N;
   Vector3d torque = wrench.torque_Nm;
   dBodyAddForceAtPos(body, force.x(), force.y(), force.z(), centre.x(), centre.y(), centre.z());

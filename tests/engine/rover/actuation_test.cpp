@@ -1,4 +1,4 @@
-// Tests of the actuators of the ODE rover (ode_rover.hpp "Actuation"; MotorSpec in chassis.hpp).
+// Tests of the actuators of the ODE rover (actuator.hpp; MotorSpec in chassis.hpp).
 //
 //  - ImplicitPiMatchesItsTorque: in free fall without gravity (no soil contact), the shaft work
 //    integral tau w dt reported by the actuators equals the kinetic energy the rover gained

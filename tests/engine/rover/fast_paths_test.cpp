@@ -5,8 +5,8 @@
 //    the same joints on their PI position loops. The start pose is identical; driving on soft
 //    soil and climbing a slope give the same travel, slips and drive work to a fraction of a
 //    percent (the servo model deflects by torque / loop stiffness until its integral catches
-//    up), walking included; the braked model draws no holding current, so its electrical energy is lower by the
-//    servo's copper loss. Bad names and commands to braked joints are errors.
+//    up), walking included; the braked model draws no holding current, so its electrical
+//    energy is lower by the servo's copper loss. Bad names and commands to braked joints are errors.
 //  - SpinSlopeReuse.*: the soil torque's slope in the spin rate kept for up to
 //    kSpinSlopeMaxAgeSteps steps against evaluating it every step (max age 1).
 // Every comparison prints its numbers.
@@ -202,8 +202,7 @@ TEST(BrakedJoints, ClimbLikeTheServoHeldModel) {
 // Walking: ExoTeR's axle-by-axle gait on level ES-3 sand, 10 s after 1 s settling, with the
 // gait's held joints (its steering) braked and servo-held. The planted wheels are held by
 // static friction at their centres whatever body carries them, so both advance alike: body
-// travel within 1 % of each other (measured 0.20290 m both; with the former hold on the
-// carrying body's centre of mass the braked rover fell 14 % behind).
+// travel within 1 % of each other (measured 0.20290 m both).
 TEST(BrakedJoints, WalkLikeTheServoHeldModel) {
   const ChassisSpec chassis = exoter();
   locomotion::LocomotionSpec spec{};

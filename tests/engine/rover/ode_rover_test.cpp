@@ -1,4 +1,4 @@
-// Tests of the rover in ODE (engine/rover/ode_rover.hpp; MODEL.md §5).
+// Tests of the rover in ODE (engine/rover/ode_rover.hpp; docs/model.md §5).
 //
 //  - StaticLoadSharing*: on level, very stiff soil the settled wheel normal forces sum to m g
 //    and match the statics of the triple bogie computed by hand from the geometry (below).
@@ -334,7 +334,7 @@ TEST(OdeRover, ReducedSpinClimbsAStepLikeTheFullModel) {
 }
 
 // Reports rover_step_us: median wall time of one step of the 6-wheel ExoMars rover on soft soil
-// at the default step, and the real-time factor. A report, not a timed assertion (DESIGN.md).
+// at the default step, and the real-time factor. A report, not a timed assertion (docs/architecture.md).
 TEST(OdeRover, StepTimingReport) {
   OdeRover rover(exomars_triple_bogie(), soft_soil(), tm::EffectSet{}, terrain::Plane{});
   rover.set_role_velocity(JointRole::drive, 0.05 / 0.1425);
