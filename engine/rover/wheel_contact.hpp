@@ -69,7 +69,7 @@ struct WheelKinematics {
   double carrier_speed_m_s = 0.0;
   /// sinkage > 0 and lateral_length > 0.
   bool in_contact = false;
-  /// The rest only when in_contact.
+  // The members below are set only when in_contact.
   /// Evaluated in the frame turned by 180 deg about n (backward travel).
   bool reversed = false;
   /// Heading and lateral unit vectors of the law's frame (reversed with it), world axes.
