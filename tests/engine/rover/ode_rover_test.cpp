@@ -334,7 +334,8 @@ TEST(OdeRover, ReducedSpinClimbsAStepLikeTheFullModel) {
 }
 
 // Reports rover_step_us: median wall time of one step of the 6-wheel ExoMars rover on soft soil
-// at the default step, and the real-time factor. A report, not a timed assertion (docs/architecture.md).
+// at the default step, and the real-time factor. A report, not a timed assertion
+// (docs/architecture.md).
 TEST(OdeRover, StepTimingReport) {
   OdeRover rover(exomars_triple_bogie(), soft_soil(), tm::EffectSet{}, terrain::Plane{});
   rover.set_role_velocity(JointRole::drive, 0.05 / 0.1425);
