@@ -5,8 +5,8 @@
 //    the same joints on their PI position loops. The start pose is identical; driving on soft
 //    soil and climbing a slope give the same travel, slips and drive work to a fraction of a
 //    percent (the servo model deflects by torque / loop stiffness until its integral catches
-//    up), walking included; the braked model draws no holding current, so its electrical energy is lower by the
-//    servo's copper loss. Bad names and commands to braked joints are errors.
+//    up), walking included; the braked model draws no holding current, so its electrical
+//    energy is lower by the servo's copper loss. Bad names and commands to braked joints are errors.
 //  - SpinSlopeReuse.*: the soil torque's slope in the spin rate kept for up to
 //    kSpinSlopeMaxAgeSteps steps against evaluating it every step (max age 1).
 // Every comparison prints its numbers.
@@ -146,9 +146,9 @@ void print(const std::string& what, const DriveOutcome& o) {
 
 TEST(BrakedJoints, ReportTheServoModelsStartPose) {
   const ChassisSpec chassis = exomars_triple_bogie();
-  const OdeRover servo(chassis, soil("mit_dry_sand_tuned"), tm::EffectSet{}, PlaneTerrain{},
+  const OdeRover servo(chassis, soil("mit_dry_sand_tuned"), tm::EffectSet{}, terrain::Plane{},
                        braked_settings(chassis, false));
-  const OdeRover braked(chassis, soil("mit_dry_sand_tuned"), tm::EffectSet{}, PlaneTerrain{},
+  const OdeRover braked(chassis, soil("mit_dry_sand_tuned"), tm::EffectSet{}, terrain::Plane{},
                         braked_settings(chassis, true));
   expect_same_pose(servo, braked);
   const RoverState b = braked.state();
@@ -202,8 +202,7 @@ TEST(BrakedJoints, ClimbLikeTheServoHeldModel) {
 // Walking: ExoTeR's axle-by-axle gait on level ES-3 sand, 10 s after 1 s settling, with the
 // gait's held joints (its steering) braked and servo-held. The planted wheels are held by
 // static friction at their centres whatever body carries them, so both advance alike: body
-// travel within 1 % of each other (measured 0.20290 m both; with the former hold on the
-// carrying body's centre of mass the braked rover fell 14 % behind).
+// travel within 1 % of each other (measured 0.20290 m both).
 TEST(BrakedJoints, WalkLikeTheServoHeldModel) {
   const ChassisSpec chassis = exoter();
   locomotion::LocomotionSpec spec{};
@@ -218,7 +217,7 @@ TEST(BrakedJoints, WalkLikeTheServoHeldModel) {
         settings.rigid_joints.push_back(chassis.joints[static_cast<std::size_t>(j)].name);
       }
     }
-    OdeRover rover(chassis, exoter_sand(), tm::EffectSet{}, PlaneTerrain{}, settings);
+    OdeRover rover(chassis, exoter_sand(), tm::EffectSet{}, terrain::Plane{}, settings);
     while (rover.time_s() < 1.0 - 1e-12) EXPECT_EQ(rover.step(), RoverStatus::ok);
     const double x0 = rover.centre_of_mass_m().x;
     const double t0 = rover.time_s();
@@ -244,7 +243,7 @@ TEST(BrakedJoints, RejectBadNamesAndMovingCommands) {
     RoverSettings settings{};
     settings.rigid_joints = std::move(names);
     try {
-      OdeRover rover(chassis, sand, tm::EffectSet{}, PlaneTerrain{}, settings);
+      OdeRover rover(chassis, sand, tm::EffectSet{}, terrain::Plane{}, settings);
     } catch (const std::invalid_argument& e) {
       return std::string(e.what());
     }
@@ -266,7 +265,7 @@ TEST(BrakedJoints, RejectBadNamesAndMovingCommands) {
 
   RoverSettings settings{};
   settings.rigid_joints = {walking};
-  OdeRover rover(chassis, sand, tm::EffectSet{}, PlaneTerrain{}, settings);
+  OdeRover rover(chassis, sand, tm::EffectSet{}, terrain::Plane{}, settings);
   const int j = chassis.joint_index(walking);
   EXPECT_NO_THROW(rover.set_joint_position(j, 0.0));  // holding the start angle: no command
   EXPECT_THROW(rover.set_joint_position(j, 0.1), std::logic_error);
