@@ -65,9 +65,8 @@ double bulldozing_per_width_N_m(double depth_m, const BulldozingCoefficients& k,
                  0.5 * k.d2 * soil.density_kg_m3 * kStandardGravity_m_s2 * depth_m * depth_m);
 }
 
-// Per-node stress resultants (per radian of contact arc).
+// Per-node stress resultants (per radian of contact arc) as the effects see them.
 struct NodeLoads {
-  double normal_N_rad;      // sigma r b
   double shear_N_rad;       // longitudinal shear force density (rim + grousers)
   double torque_Nm_rad;     // its moment about the axle
   double lateral_N_rad;     // lateral shear density along +j_y (force on the wheel is minus it)
@@ -89,51 +88,52 @@ struct ModelContext {
   BulldozingCoefficients bulldozing;
 };
 
-NodeLoads node_loads(const ModelContext& m, double theta, double sin_theta, double cos_theta,
-                     double sigma_Pa) {
+// [B3] rim shear strength min(c + sigma tan phi, mu sigma) and Janosi–Hanamoto mobilisation.
+double soil_strength_Pa(const ModelContext& m, double sigma_Pa) {
+  return m.soil.cohesion_Pa + sigma_Pa * m.tan_phi;
+}
+double rim_strength_Pa(const ModelContext& m, double sigma_Pa) {
+  return std::min(soil_strength_Pa(m, sigma_Pa), m.soil.adhesion_limit * sigma_Pa);
+}
+double shear_mobilisation(double displacement_m, double inv_modulus) {
+  return 1.0 - std::exp(-std::abs(displacement_m) * inv_modulus);
+}
+
+// The effects that act node by node ([E4] lateral, [E1] grousers, [E3] side wall), applied on
+// top of the baseline loads at one node; `loads` holds the baseline rim shear on entry.
+void apply_node_effects(const ModelContext& m, double theta, double cos_theta, double sigma_Pa,
+                        double jx_m, bool lateral_on, NodeLoads& loads) {
   const double r = m.wheel.radius_m;
   const double b = m.wheel.width_m;
   const SoilParameters& soil = m.soil;
-
-  // [B3] longitudinal shear displacement and strength.
-  const double jx_m = r * ((m.entry_angle_rad - theta) - (1.0 - m.slip) * (m.sin_entry - sin_theta));
   const double inv_kx = m.inv_shear_modulus;
-  const double soil_strength_Pa = soil.cohesion_Pa + sigma_Pa * m.tan_phi;
-  const double rim_strength_Pa = std::min(soil_strength_Pa, soil.adhesion_limit * sigma_Pa);
+  const double rim_Pa = rim_strength_Pa(m, sigma_Pa);
 
-  double tau_x_Pa = 0.0;
-  double tau_y_Pa = 0.0;
-  const bool lateral_on = m.effects.lateral.enabled && m.tan_slip_angle != 0.0;
-  if (!lateral_on) {
-    tau_x_Pa = rim_strength_Pa * (1.0 - std::exp(-std::abs(jx_m) * inv_kx)) *
-               sign_of(jx_m);
-  } else {
+  if (lateral_on) {
     // [E4] lateral displacement (Ishigami et al. 2007): j_y = r (1 - s)(theta_f - theta) tan b.
     const double jy_m = r * (1.0 - m.slip) * (m.entry_angle_rad - theta) * m.tan_slip_angle;
+    double tau_y_Pa = 0.0;
     if (m.effects.lateral.coupling == LateralCoupling::coupled) {
       // One strength shared along the resultant displacement, K-normalised per direction.
       const double jx_norm = jx_m / soil.shear_modulus_m;
       const double jy_norm = jy_m / soil.lateral_shear_modulus_m;
       const double j_norm = std::sqrt(jx_norm * jx_norm + jy_norm * jy_norm);
       const double j_len_m = std::sqrt(jx_m * jx_m + jy_m * jy_m);
+      double tau_x_Pa = 0.0;
       if (j_len_m > 0.0) {
-        const double tau_Pa = rim_strength_Pa * (1.0 - std::exp(-j_norm));
+        const double tau_Pa = rim_Pa * (1.0 - std::exp(-j_norm));
         tau_x_Pa = tau_Pa * jx_m / j_len_m;
         tau_y_Pa = tau_Pa * jy_m / j_len_m;
       }
+      loads.shear_N_rad = tau_x_Pa * r * b;
+      loads.torque_Nm_rad = loads.shear_N_rad * r;
     } else {
-      tau_x_Pa = rim_strength_Pa * (1.0 - std::exp(-std::abs(jx_m) * inv_kx)) *
-                 sign_of(jx_m);
-      tau_y_Pa = rim_strength_Pa *
-                 (1.0 - std::exp(-std::abs(jy_m) / soil.lateral_shear_modulus_m)) * sign_of(jy_m);
+      // Independent (Ishigami's tau_x(j_x), tau_y(j_y)): the rim shear stays the baseline's.
+      tau_y_Pa = rim_Pa * (1.0 - std::exp(-std::abs(jy_m) / soil.lateral_shear_modulus_m)) *
+                 sign_of(jy_m);
     }
+    loads.lateral_N_rad = tau_y_Pa * r * b;
   }
-
-  NodeLoads loads{};
-  loads.normal_N_rad = sigma_Pa * r * b;
-  loads.shear_N_rad = tau_x_Pa * r * b;
-  loads.torque_Nm_rad = loads.shear_N_rad * r;
-  loads.lateral_N_rad = tau_y_Pa * r * b;
 
   // [E1] grousers: two failure mechanisms add thrust over the rim shear f_rim, and the weaker
   // governs (README §grousers):
@@ -157,19 +157,19 @@ NodeLoads node_loads(const ModelContext& m, double theta, double sin_theta, doub
     const double rim_N_rad = std::abs(loads.shear_N_rad);
     const double shear_radius_m = r + m.effects.grousers.shear_radius_factor * h;
     const double js_m = jx_m * (shear_radius_m / r);
-    const double tip_mobilisation = 1.0 - std::exp(-std::abs(js_m) * inv_kx);
+    const double tip_mobilisation = shear_mobilisation(js_m, inv_kx);
     // (A)
-    const double trapped_N_rad = soil_strength_Pa * tip_mobilisation * shear_radius_m * b;
+    const double trapped_N_rad = soil_strength_Pa(m, sigma_Pa) * tip_mobilisation * shear_radius_m * b;
     const double delta_a = std::max(trapped_N_rad - rim_N_rad, 0.0);
     // (B)
-    const double mobilisation = 1.0 - std::exp(-std::abs(jx_m) * inv_kx);
     const double face_force_N_m =
         h * (sigma_Pa * m.passive_coefficient +
              2.0 * soil.cohesion_Pa * std::sqrt(m.passive_coefficient)) +
         0.5 * soil.density_kg_m3 * kStandardGravity_m_s2 * h * h * m.passive_coefficient;
     const double face_N_rad = m.effects.grousers.passive_thrust_factor *
-                              (g.count / (2.0 * kPi)) * face_force_N_m * b * mobilisation;
-    const double tip_N_rad = rim_strength_Pa * tip_mobilisation * shear_radius_m * b;
+                              (g.count / (2.0 * kPi)) * face_force_N_m * b *
+                              shear_mobilisation(jx_m, inv_kx);
+    const double tip_N_rad = rim_Pa * tip_mobilisation * shear_radius_m * b;
     const double tread_N_rad = g.tread_ratio * (tip_N_rad - rim_N_rad);
     const double delta_b = std::max(face_N_rad + tread_N_rad, 0.0);
     const double norm = std::sqrt(delta_a * delta_a + delta_b * delta_b);
@@ -185,71 +185,126 @@ NodeLoads node_loads(const ModelContext& m, double theta, double sin_theta, doub
 
   // [E3] side wall (Ishigami et al. 2007): integrand R_b(h(theta)) (r - h(theta) cos theta),
   // h(theta) = r (cos theta - cos theta_f).
-  // With MODEL.md §4, the side wall belongs to the lateral effect: both must be on.
-  if (m.effects.bulldozing.enabled && m.effects.bulldozing.side_wall &&
-      m.effects.lateral.enabled && m.tan_slip_angle != 0.0) {
+  // With docs/model.md §4, the side wall belongs to the lateral effect: both must be on.
+  if (m.effects.bulldozing.enabled && m.effects.bulldozing.side_wall && lateral_on) {
     const double depth_m = r * (cos_theta - m.cos_entry);
     loads.side_wall_N_rad =
         bulldozing_per_width_N_m(depth_m, m.bulldozing, soil) * (r - depth_m * cos_theta);
-  } else {
-    loads.side_wall_N_rad = 0.0;
   }
-  return loads;
 }
 
-// Sine and cosine of a node's offset u from its region's midpoint, |u| <= pi/2 (a region spans
-// at most [-pi/2, pi/2]). Taylor series to u^17 / u^18: truncation below 1e-13 at |u| = pi/2,
-// far below the quadrature error, and several times cheaper than a library sincos.
-void sincos_offset(double u, double& sin_u, double& cos_u) {
+// Sine and cosine of an angle offset u by their Taylor series, sin u = sum_{k<K} (-1)^k
+// u^(2k+1)/(2k+1)!, cos u = sum_{k<=K} (-1)^k u^(2k)/(2k)!; the first omitted term bounds the
+// truncation, |u|^(2K+1)/(2K+1)!. Branch-free and several times cheaper than a library sincos,
+// so the loops over nodes vectorise. The term count K follows the largest offset of a piece
+// (series_terms): truncation below 1e-17 up to |u| = 0.72, and below 1e-13 at |u| = pi/2 (a
+// contact region spans at most [-pi/2, pi/2]), far below the quadrature error.
+constexpr double factorial(int k) { return k <= 1 ? 1.0 : k * factorial(k - 1); }
+constexpr int kMostSeriesTerms = 9;
+// (-1)^k / k!, k = 0 .. 2 K + 1 (exact factorials: their odd parts stay below 2^53).
+constexpr std::array<double, 2 * kMostSeriesTerms + 2> kSignedInverseFactorial = [] {
+  std::array<double, 2 * kMostSeriesTerms + 2> c{};
+  for (int k = 0; k < static_cast<int>(c.size()); ++k) {
+    c[static_cast<std::size_t>(k)] = ((k / 2) % 2 == 0 ? 1.0 : -1.0) / factorial(k);
+  }
+  return c;
+}();
+template <int kTerms>
+void sincos_series(double u, double& sin_u, double& cos_u) {
+  static_assert(kTerms <= kMostSeriesTerms);
   const double u2 = u * u;
-  sin_u = u * (1.0 + u2 * (-1.0 / 6.0 + u2 * (1.0 / 120.0 + u2 * (-1.0 / 5040.0 + u2 * (1.0 / 362880.0 +
-          u2 * (-1.0 / 39916800.0 + u2 * (1.0 / 6227020800.0 + u2 * (-1.0 / 1307674368000.0 +
-          u2 * (1.0 / 355687428096000.0)))))))));
-  cos_u = 1.0 + u2 * (-0.5 + u2 * (1.0 / 24.0 + u2 * (-1.0 / 720.0 + u2 * (1.0 / 40320.0 +
-          u2 * (-1.0 / 3628800.0 + u2 * (1.0 / 479001600.0 + u2 * (-1.0 / 87178291200.0 +
-          u2 * (1.0 / 20922789888000.0 + u2 * (-1.0 / 6402373705728000.0)))))))));
+  double sin_sum = 0.0;
+  for (int k = kTerms - 1; k >= 0; --k) {
+    sin_sum = sin_sum * u2 + kSignedInverseFactorial[static_cast<std::size_t>(2 * k + 1)];
+  }
+  double cos_sum = 0.0;
+  for (int k = kTerms; k >= 0; --k) {
+    cos_sum = cos_sum * u2 + kSignedInverseFactorial[static_cast<std::size_t>(2 * k)];
+  }
+  sin_u = u * sin_sum;
+  cos_u = cos_sum;
 }
-// The same to u^11 / u^12 for |u| <= kShortSeriesLimit_rad: truncation below 3e-12 there
-// (0.75^13/13!), still far below the quadrature error; used when a whole region allows it.
-constexpr double kShortSeriesLimit_rad = 0.75;
-void sincos_offset_short(double u, double& sin_u, double& cos_u) {
-  const double u2 = u * u;
-  sin_u = u * (1.0 + u2 * (-1.0 / 6.0 + u2 * (1.0 / 120.0 + u2 * (-1.0 / 5040.0 +
-          u2 * (1.0 / 362880.0 + u2 * (-1.0 / 39916800.0))))));
-  cos_u = 1.0 + u2 * (-0.5 + u2 * (1.0 / 24.0 + u2 * (-1.0 / 720.0 + u2 * (1.0 / 40320.0 +
-          u2 * (-1.0 / 3628800.0 + u2 * (1.0 / 479001600.0))))));
+// Largest |u| for K = 6, 7, 8 terms with truncation below 1e-17 (|u|^(2K+1)/(2K+1)! at the
+// limit: 0.279^13/13! = 9e-18, 0.472^15/15! = 9e-18, 0.718^17/17! = 9e-18); K = 9 up to pi/2.
+constexpr int kFewestSeriesTerms = 6;
+constexpr std::array<double, 3> kSeriesTermLimits_rad = {0.279, 0.472, 0.718};
+int series_terms(double max_offset_rad) {
+  int terms = kFewestSeriesTerms;
+  for (const double limit_rad : kSeriesTermLimits_rad) {
+    if (std::abs(max_offset_rad) <= limit_rad) return terms;
+    ++terms;
+  }
+  return terms;
 }
-
-// The nodes of one region between its outer end (theta_f for the front region, theta_r for the
-// rear one, where sigma ~ (distance to the end)^n is not smooth) and the stress peak theta_m,
-// with sin, cos and weight. The substitution theta = outer + (inner - outer) t^2, t in [0, 1],
-// turns the endpoint behaviour d^n into t^(2n+1) times a smooth function, so Gauss–Legendre in
-// t converges fast for every n (n = 0.5 becomes polynomial); d theta = 2 (inner - outer) t dt.
-struct NodeAngles {
-  std::array<double, GaussLegendreRule::kMaxNodes> theta, sin, cos, weight;
-};
-void node_angles(const GaussLegendreRule& rule, double outer_rad, double inner_rad,
-                 NodeAngles& out, bool cluster_at_outer = true) {
-  const double span_rad = inner_rad - outer_rad;
-  const double mid_rad = 0.5 * (outer_rad + inner_rad);
-  const double sin_mid = std::sin(mid_rad);
-  const double cos_mid = std::cos(mid_rad);
-  const bool short_series = std::abs(0.5 * span_rad) <= kShortSeriesLimit_rad;
-  for (std::size_t i = 0; i < static_cast<std::size_t>(rule.size()); ++i) {
-    const double t = 0.5 * (1.0 + rule.node(static_cast<int>(i)));
-    // Plain Gauss–Legendre (t mapped linearly) for a piece with smooth ends.
-    const double theta = outer_rad + span_rad * (cluster_at_outer ? t * t : t);
+// sin and cos of a + u[i] for offsets u[0..count) from those of a (angle addition), |u| <= pi/2.
+template <int kTerms>
+void rotate_by(double sin_a, double cos_a, const double* u, std::size_t count, double* sin_out,
+               double* cos_out) {
+  for (std::size_t i = 0; i < count; ++i) {
     double sin_u, cos_u;
-    if (short_series) {
-      sincos_offset_short(theta - mid_rad, sin_u, cos_u);
-    } else {
-      sincos_offset(theta - mid_rad, sin_u, cos_u);
-    }
-    out.theta[i] = theta;
-    out.sin[i] = sin_mid * cos_u + cos_mid * sin_u;
-    out.cos[i] = cos_mid * cos_u - sin_mid * sin_u;
-    out.weight[i] = std::abs(span_rad) * (cluster_at_outer ? t : 0.5) * rule.weight(static_cast<int>(i));
+    sincos_series<kTerms>(u[i], sin_u, cos_u);
+    sin_out[i] = sin_a * cos_u + cos_a * sin_u;
+    cos_out[i] = cos_a * cos_u - sin_a * sin_u;
   }
+}
+void rotate_by(int terms, double sin_a, double cos_a, const double* u, std::size_t count,
+               double* sin_out, double* cos_out) {
+  switch (terms) {
+    case 6: rotate_by<6>(sin_a, cos_a, u, count, sin_out, cos_out); break;
+    case 7: rotate_by<7>(sin_a, cos_a, u, count, sin_out, cos_out); break;
+    case 8: rotate_by<8>(sin_a, cos_a, u, count, sin_out, cos_out); break;
+    default: rotate_by<9>(sin_a, cos_a, u, count, sin_out, cos_out); break;
+  }
+}
+// sin and cos of a + u from those of a, |u| <= pi/2.
+void rotate(double sin_a, double cos_a, double u, double& sin_out, double& cos_out) {
+  rotate_by(series_terms(u), sin_a, cos_a, &u, 1, &sin_out, &cos_out);
+}
+
+// All quadrature nodes of one evaluation, piece after piece along the contact arc, as a
+// structure of arrays (the per-node loops are plain loops over contiguous doubles). At most
+// three pieces: in skid one region may be split at the sign change of j_x.
+constexpr std::size_t kMaxPieces = 3;
+constexpr std::size_t kMaxContactNodes = kMaxPieces * GaussLegendreRule::kMaxNodes;
+struct ContactNodes {
+  std::size_t count = 0;
+  std::array<double, kMaxContactNodes> theta, sin, cos, weight;
+  std::array<double, kMaxContactNodes> sigma_Pa;   // [B2] normal stress
+  std::array<double, kMaxContactNodes> jx_m;       // [B3] longitudinal shear displacement
+  std::array<double, kMaxContactNodes> shear_N_rad, torque_Nm_rad, lateral_N_rad,
+      side_wall_N_rad;                             // NodeLoads per node
+};
+
+// Appends the nodes of one piece between its outer end (theta_f for the front region, theta_r
+// for the rear one, where sigma ~ (distance to the end)^n is not smooth) and the inner end
+// theta_inner, with sin, cos and weight; the outer end's sine and cosine are given. The
+// substitution theta = outer + (inner - outer) t^2, t in [0, 1], turns the endpoint behaviour
+// d^n into t^(2n+1) times a smooth function, so Gauss–Legendre in t converges fast for every n
+// (n = 0.5 becomes polynomial); d theta = 2 (inner - outer) t dt. Without clustering (a piece
+// with smooth ends) t maps linearly. Node sines and cosines: the midpoint by rotating the outer
+// end by half the span, each node by its offset from the midpoint.
+void append_piece(const GaussLegendreRule& rule, double outer_rad, double sin_outer,
+                  double cos_outer, double inner_rad, bool cluster_at_outer, ContactNodes& out) {
+  const double span_rad = inner_rad - outer_rad;
+  const double half_rad = 0.5 * span_rad;
+  const double mid_rad = outer_rad + half_rad;
+  double sin_mid, cos_mid;
+  rotate(sin_outer, cos_outer, half_rad, sin_mid, cos_mid);
+  const double weight_scale = std::abs(span_rad);
+  const std::size_t first = out.count;
+  const auto n = static_cast<std::size_t>(rule.size());
+  std::array<double, GaussLegendreRule::kMaxNodes> offset_rad;  // theta - mid, filled below
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = 0.5 * (1.0 + rule.node(static_cast<int>(i)));
+    const double theta = outer_rad + span_rad * (cluster_at_outer ? t * t : t);
+    out.theta[first + i] = theta;
+    offset_rad[i] = theta - mid_rad;
+    out.weight[first + i] =
+        weight_scale * (cluster_at_outer ? t : 0.5) * rule.weight(static_cast<int>(i));
+  }
+  rotate_by(series_terms(half_rad), sin_mid, cos_mid, offset_rad.data(), n, &out.sin[first],
+            &out.cos[first]);
+  out.count = first + n;
 }
 
 // In skid (s < 0) the shear displacement j_x(theta) = r g(theta), g = (theta_f - theta)
@@ -302,12 +357,18 @@ WheelSoilForces evaluate_wheel_soil(const WheelGeometry& wheel, const SoilParame
     sinkage_m = r;
   }
 
-  // [B1] contact angles.
+  // [B1] contact angles; cos theta = 1 - d/r and sin theta = sqrt((d/r)(2 - d/r)) at the entry
+  // (d = z) and the exit (d = lambda z, theta_r <= 0) follow from the definitions.
   const double s = state.slip;
-  const double entry_rad = std::acos(1.0 - sinkage_m / r);
-  const double exit_rad =
-      soil.rebound_ratio > 0.0 ? -std::acos(1.0 - soil.rebound_ratio * sinkage_m / r) : 0.0;
+  const double entry_depth_ratio = sinkage_m / r;
+  const double exit_depth_ratio = soil.rebound_ratio * sinkage_m / r;
+  const double entry_rad = std::acos(1.0 - entry_depth_ratio);
+  const double exit_rad = soil.rebound_ratio > 0.0 ? -std::acos(1.0 - exit_depth_ratio) : 0.0;
   const double peak_rad = (soil.a0 + soil.a1 * s) * entry_rad;
+  const double cos_entry = 1.0 - entry_depth_ratio;
+  const double sin_entry = std::sqrt(entry_depth_ratio * (2.0 - entry_depth_ratio));
+  const double cos_exit = 1.0 - exit_depth_ratio;
+  const double sin_exit = -std::sqrt(exit_depth_ratio * (2.0 - exit_depth_ratio));
   out.entry_angle_rad = entry_rad;
   out.exit_angle_rad = exit_rad;
   out.max_stress_angle_rad = peak_rad;
@@ -335,75 +396,122 @@ WheelSoilForces evaluate_wheel_soil(const WheelGeometry& wheel, const SoilParame
                        s,
                        tan_slip_angle,
                        entry_rad,
-                       std::sin(entry_rad),
-                       std::cos(entry_rad),
+                       sin_entry,
+                       cos_entry,
                        std::tan(phi),
                        1.0 / soil.shear_modulus_m,
                        passive,
                        bulldozing};
 
-  // [B4] integrate. Regions: rear [theta_r, theta_m] and front [theta_m, theta_f], each with
-  // the outer end clustered (node_angles). Accumulators per force component:
-  double fz = 0.0, thrust = 0.0, compaction = 0.0, torque = 0.0, lateral = 0.0, side_wall = 0.0;
-  auto accumulate = [&](const NodeAngles& region, std::size_t i, double sigma_Pa) {
-    const double c = region.cos[i];
-    const double sn = region.sin[i];
-    const double weight = region.weight[i];
-    const NodeLoads loads = node_loads(m, region.theta[i], sn, c, sigma_Pa);
-    fz += weight * (loads.normal_N_rad * c + loads.shear_N_rad * sn);
-    thrust += weight * loads.shear_N_rad * c;
-    compaction += weight * loads.normal_N_rad * sn;
-    torque += weight * loads.torque_Nm_rad;
-    lateral += weight * loads.lateral_N_rad;
-    side_wall += weight * loads.side_wall_N_rad;
-  };
-  const auto n = static_cast<std::size_t>(rule.size());
+  double sin_peak, cos_peak;
+  rotate(sin_entry, cos_entry, peak_rad - entry_rad, sin_peak, cos_peak);
   out.max_normal_stress_Pa =
-      normal_stress_Pa(r * (std::cos(peak_rad) - m.cos_entry), bekker_modulus, exponent, memory);
+      normal_stress_Pa(r * (cos_peak - cos_entry), bekker_modulus, exponent, memory);
+
+  // [B4] quadrature nodes. Regions: rear [theta_r, theta_m] and front [theta_m, theta_f], each
+  // with the outer end clustered (append_piece). In skid with a sign change of j_x at theta*,
+  // the region holding theta* is split there, so every piece is smooth inside.
+  ContactNodes nodes;  // filled below; no zero-fill on the hot path
   const double crossing_rad = shear_sign_change_angle(s, entry_rad, exit_rad);
+  std::size_t rear_first = 0, rear_end = 0;  // the rear nodes [rear_first, rear_end)
+  bool rear_mirrors_front = false;           // rear node i <-> front node i (nodes 0..n-1)
   if (std::isnan(crossing_rad)) {
-    // Fast path: both regions smooth inside. The rear region maps onto the front one through
-    // theta_eq (linear in theta, so the same t), so rear node i sees the stress of front node i.
-    NodeAngles front, rear;  // filled below; no zero-fill on the hot path
-    node_angles(rule, entry_rad, peak_rad, front);
-    node_angles(rule, exit_rad, peak_rad, rear);
-    std::array<double, GaussLegendreRule::kMaxNodes> sigma_front;  // filled below
-    for (std::size_t i = 0; i < n; ++i) {
-      sigma_front[i] =
-          normal_stress_Pa(r * (front.cos[i] - m.cos_entry), bekker_modulus, exponent, memory);
-    }
-    for (std::size_t i = 0; i < n; ++i) {
-      accumulate(front, i, sigma_front[i]);
-      accumulate(rear, i, sigma_front[i]);
-    }
+    append_piece(rule, entry_rad, sin_entry, cos_entry, peak_rad, true, nodes);
+    rear_first = nodes.count;
+    append_piece(rule, exit_rad, sin_exit, cos_exit, peak_rad, true, nodes);
+    rear_end = nodes.count;
+    rear_mirrors_front = true;
   } else {
-    // Skid with a sign change of j_x at theta*: the region holding theta* is split there, so
-    // every piece is smooth; sigma per node from theta (front) or theta_eq (rear).
-    auto sigma_at = [&](double theta) {
-      const double theta_eq =
-          theta >= peak_rad ? theta
-                            : entry_rad - (theta - exit_rad) * (entry_rad - peak_rad) /
-                                              (peak_rad - exit_rad);
-      return normal_stress_Pa(r * (std::cos(theta_eq) - m.cos_entry), bekker_modulus, exponent,
-                              memory);
+    auto piece = [&](double outer, double sin_outer, double cos_outer, double inner,
+                     bool cluster) {
+      if (outer != inner) append_piece(rule, outer, sin_outer, cos_outer, inner, cluster, nodes);
     };
-    auto piece = [&](double outer, double inner, bool cluster) {
-      if (outer == inner) return;
-      NodeAngles nodes;
-      node_angles(rule, outer, inner, nodes, cluster);
-      for (std::size_t i = 0; i < n; ++i) accumulate(nodes, i, sigma_at(nodes.theta[i]));
-    };
+    const double sin_crossing = std::sin(crossing_rad), cos_crossing = std::cos(crossing_rad);
     if (crossing_rad < peak_rad) {
-      piece(entry_rad, peak_rad, true);
-      piece(exit_rad, crossing_rad, true);
-      piece(crossing_rad, peak_rad, false);
+      piece(entry_rad, sin_entry, cos_entry, peak_rad, true);
+      rear_first = nodes.count;
+      piece(exit_rad, sin_exit, cos_exit, crossing_rad, true);
+      piece(crossing_rad, sin_crossing, cos_crossing, peak_rad, false);
+      rear_end = nodes.count;
     } else {
-      piece(exit_rad, peak_rad, true);
-      piece(entry_rad, crossing_rad, true);
-      piece(crossing_rad, peak_rad, false);
+      piece(exit_rad, sin_exit, cos_exit, peak_rad, true);
+      rear_end = nodes.count;
+      piece(entry_rad, sin_entry, cos_entry, crossing_rad, true);
+      piece(crossing_rad, sin_crossing, cos_crossing, peak_rad, false);
+    }
+  }
+  const std::size_t count = nodes.count;
+
+  // [B2] normal stress: front nodes at their own angle; rear nodes at the equivalent front
+  // angle theta_eq, linear in theta, so that with both regions whole rear node i sees the
+  // stress of front node i (one exp/log per node pair).
+  auto front_stress = [&](std::size_t i) {
+    nodes.sigma_Pa[i] =
+        normal_stress_Pa(r * (nodes.cos[i] - cos_entry), bekker_modulus, exponent, memory);
+  };
+  for (std::size_t i = 0; i < rear_first; ++i) front_stress(i);
+  for (std::size_t i = rear_end; i < count; ++i) front_stress(i);
+  for (std::size_t i = rear_first; i < rear_end; ++i) {
+    if (rear_mirrors_front) {
+      nodes.sigma_Pa[i] = nodes.sigma_Pa[i - rear_first];
+    } else {
+      const double theta_eq = entry_rad - (nodes.theta[i] - exit_rad) * (entry_rad - peak_rad) /
+                                              (peak_rad - exit_rad);
+      nodes.sigma_Pa[i] =
+          normal_stress_Pa(r * (std::cos(theta_eq) - cos_entry), bekker_modulus, exponent, memory);
     }
   }
 
+  // [B3] baseline rim shear at every node: j_x, tau = min(c + sigma tan phi, mu sigma)
+  // (1 - exp(-|j_x| / K_x)) sign(j_x), as force and torque densities per radian.
+  const double inv_kx = m.inv_shear_modulus;
+  for (std::size_t i = 0; i < count; ++i) {
+    const double jx_m =
+        r * ((entry_rad - nodes.theta[i]) - (1.0 - s) * (sin_entry - nodes.sin[i]));
+    const double tau_x_Pa =
+        rim_strength_Pa(m, nodes.sigma_Pa[i]) * shear_mobilisation(jx_m, inv_kx) * sign_of(jx_m);
+    nodes.jx_m[i] = jx_m;
+    nodes.shear_N_rad[i] = tau_x_Pa * r * b;
+    nodes.torque_Nm_rad[i] = nodes.shear_N_rad[i] * r;
+  }
+
+  // [E1] [E3] [E4] the per-node effects, only when one of them acts.
+  const bool lateral_on = effects.lateral.enabled && tan_slip_angle != 0.0;
+  const bool grousers_on = effects.grousers.enabled && wheel.grousers.count > 0 &&
+                           wheel.grousers.height_m > 0.0;
+  const bool node_effects_on = lateral_on || grousers_on;
+  if (node_effects_on) {
+    for (std::size_t i = 0; i < count; ++i) {
+      NodeLoads loads{nodes.shear_N_rad[i], nodes.torque_Nm_rad[i], 0.0, 0.0};
+      apply_node_effects(m, nodes.theta[i], nodes.cos[i], nodes.sigma_Pa[i], nodes.jx_m[i],
+                         lateral_on, loads);
+      nodes.shear_N_rad[i] = loads.shear_N_rad;
+      nodes.torque_Nm_rad[i] = loads.torque_Nm_rad;
+      nodes.lateral_N_rad[i] = loads.lateral_N_rad;
+      nodes.side_wall_N_rad[i] = loads.side_wall_N_rad;
+    }
+  }
+
+  // [B4] integrate, piece after piece: F_z = r b ∫(sigma cos + tau sin), thrust = r b ∫ tau cos,
+  // compaction = r b ∫ sigma sin, T = r^2 b ∫ tau (+ grouser moments), F_y, side wall.
+  double fz = 0.0, thrust = 0.0, compaction = 0.0, torque = 0.0, lateral = 0.0, side_wall = 0.0;
+  for (std::size_t i = 0; i < count; ++i) {
+    const double c = nodes.cos[i];
+    const double sn = nodes.sin[i];
+    const double weight = nodes.weight[i];
+    const double normal_N_rad = nodes.sigma_Pa[i] * r * b;
+    const double shear_N_rad = nodes.shear_N_rad[i];
+    fz += weight * (normal_N_rad * c + shear_N_rad * sn);
+    thrust += weight * shear_N_rad * c;
+    compaction += weight * normal_N_rad * sn;
+    torque += weight * nodes.torque_Nm_rad[i];
+  }
+  if (node_effects_on) {
+    for (std::size_t i = 0; i < count; ++i) {
+      lateral += nodes.weight[i] * nodes.lateral_N_rad[i];
+      side_wall += nodes.weight[i] * nodes.side_wall_N_rad[i];
+    }
+  }
   out.normal_force_N = fz;
   out.thrust_N = thrust;
   out.compaction_resistance_N = compaction;
