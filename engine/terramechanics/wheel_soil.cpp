@@ -27,22 +27,32 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-double sign_of(double value) { return value > 0.0 ? 1.0 : (value < 0.0 ? -1.0 : 0.0); }
+// +1, -1 or 0, branch-free (loops using it vectorise).
+double sign_of(double value) {
+  return static_cast<double>(value > 0.0) - static_cast<double>(value < 0.0);
+}
 
-// [B2] + [E5]: normal stress at local depth `depth_m` below the current surface.
+// [B2] + [E5]: normal stress at local depths depth_m[0..count) below the current surface.
 // Virgin soil: k (depth)^n. After earlier passes (Wong, Theory of Ground Vehicles, repetitive
 // loading): elastic reloading line up to the earlier peak pressure p_u at depth rebound_m,
-// the virgin curve k (rut_depth + depth)^n beyond it (continuous at the peak).
-double normal_stress_Pa(double depth_m, double bekker_modulus, double exponent,
-                        const SoilMemory& memory) {
-  if (depth_m <= 0.0) return 0.0;
-  if (memory.rebound_m > 0.0 && depth_m <= memory.rebound_m) {
-    const double peak_Pa =
-        bekker_modulus * std::pow(memory.rut_depth_m + memory.rebound_m, exponent);
-    return peak_Pa * depth_m / memory.rebound_m;
-  }
+// the virgin curve k (rut_depth + depth)^n beyond it (continuous at the peak). The library log
+// and exp run in loops of their own, the selection around them in a plain loop.
+void normal_stresses_Pa(const double* depth_m, std::size_t count, double bekker_modulus,
+                        double exponent, const SoilMemory& memory, double* sigma_Pa) {
   // exp(n log d) rather than pow: within a few ulp of pow, about twice as fast (hot path).
-  return bekker_modulus * std::exp(exponent * std::log(memory.rut_depth_m + depth_m));
+  for (std::size_t i = 0; i < count; ++i) sigma_Pa[i] = std::log(memory.rut_depth_m + depth_m[i]);
+  for (std::size_t i = 0; i < count; ++i) sigma_Pa[i] = std::exp(exponent * sigma_Pa[i]);
+  const bool elastic_layer = memory.rebound_m > 0.0;
+  const double reload_peak_Pa =
+      elastic_layer ? bekker_modulus * std::pow(memory.rut_depth_m + memory.rebound_m, exponent)
+                    : 0.0;
+  const double rebound_m = elastic_layer ? memory.rebound_m : 1.0;  // divisor only
+  for (std::size_t i = 0; i < count; ++i) {
+    const double plastic_Pa = bekker_modulus * sigma_Pa[i];
+    const double elastic_Pa = reload_peak_Pa * depth_m[i] / rebound_m;
+    const bool on_elastic_line = elastic_layer && depth_m[i] <= memory.rebound_m;
+    sigma_Pa[i] = depth_m[i] <= 0.0 ? 0.0 : (on_elastic_line ? elastic_Pa : plastic_Pa);
+  }
 }
 
 // [E3] Bulldozing resistance per unit width of a soil wall of depth h (Ishigami et al. 2007,
@@ -159,7 +169,8 @@ void apply_node_effects(const ModelContext& m, double theta, double cos_theta, d
     const double js_m = jx_m * (shear_radius_m / r);
     const double tip_mobilisation = shear_mobilisation(js_m, inv_kx);
     // (A)
-    const double trapped_N_rad = soil_strength_Pa(m, sigma_Pa) * tip_mobilisation * shear_radius_m * b;
+    const double trapped_N_rad =
+        soil_strength_Pa(m, sigma_Pa) * tip_mobilisation * shear_radius_m * b;
     const double delta_a = std::max(trapped_N_rad - rim_N_rad, 0.0);
     // (B)
     const double face_force_N_m =
@@ -269,10 +280,11 @@ constexpr std::size_t kMaxContactNodes = kMaxPieces * GaussLegendreRule::kMaxNod
 struct ContactNodes {
   std::size_t count = 0;
   std::array<double, kMaxContactNodes> theta, sin, cos, weight;
-  std::array<double, kMaxContactNodes> sigma_Pa;   // [B2] normal stress
-  std::array<double, kMaxContactNodes> jx_m;       // [B3] longitudinal shear displacement
-  std::array<double, kMaxContactNodes> shear_N_rad, torque_Nm_rad, lateral_N_rad,
-      side_wall_N_rad;                             // NodeLoads per node
+  std::array<double, kMaxContactNodes + 1> sigma_Pa;  // [B2] normal stress (+1: the peak's)
+  std::array<double, kMaxContactNodes> jx_m;   // [B3] longitudinal shear displacement
+  std::array<double, kMaxContactNodes> decay;  // [B3] exp(-|j_x| / K_x)
+  // NodeLoads per node.
+  std::array<double, kMaxContactNodes> shear_N_rad, torque_Nm_rad, lateral_N_rad, side_wall_N_rad;
 };
 
 // Appends the nodes of one piece between its outer end (theta_f for the front region, theta_r
@@ -405,8 +417,6 @@ WheelSoilForces evaluate_wheel_soil(const WheelGeometry& wheel, const SoilParame
 
   double sin_peak, cos_peak;
   rotate(sin_entry, cos_entry, peak_rad - entry_rad, sin_peak, cos_peak);
-  out.max_normal_stress_Pa =
-      normal_stress_Pa(r * (cos_peak - cos_entry), bekker_modulus, exponent, memory);
 
   // [B4] quadrature nodes. Regions: rear [theta_r, theta_m] and front [theta_m, theta_f], each
   // with the outer end clustered (append_piece). In skid with a sign change of j_x at theta*,
@@ -445,20 +455,23 @@ WheelSoilForces evaluate_wheel_soil(const WheelGeometry& wheel, const SoilParame
   // [B2] normal stress: front nodes at their own angle; rear nodes at the equivalent front
   // angle theta_eq, linear in theta, so that with both regions whole rear node i sees the
   // stress of front node i (one exp/log per node pair).
-  auto front_stress = [&](std::size_t i) {
-    nodes.sigma_Pa[i] =
-        normal_stress_Pa(r * (nodes.cos[i] - cos_entry), bekker_modulus, exponent, memory);
-  };
-  for (std::size_t i = 0; i < rear_first; ++i) front_stress(i);
-  for (std::size_t i = rear_end; i < count; ++i) front_stress(i);
-  for (std::size_t i = rear_first; i < rear_end; ++i) {
-    if (rear_mirrors_front) {
-      nodes.sigma_Pa[i] = nodes.sigma_Pa[i - rear_first];
-    } else {
+  std::array<double, kMaxContactNodes + 1> depth_m;  // local depth r (cos theta - cos theta_f)
+  for (std::size_t i = 0; i < count; ++i) depth_m[i] = r * (nodes.cos[i] - cos_entry);
+  if (!rear_mirrors_front) {
+    for (std::size_t i = rear_first; i < rear_end; ++i) {
       const double theta_eq = entry_rad - (nodes.theta[i] - exit_rad) * (entry_rad - peak_rad) /
                                               (peak_rad - exit_rad);
-      nodes.sigma_Pa[i] =
-          normal_stress_Pa(r * (std::cos(theta_eq) - cos_entry), bekker_modulus, exponent, memory);
+      depth_m[i] = r * (std::cos(theta_eq) - cos_entry);
+    }
+  }
+  const std::size_t stress_count = rear_mirrors_front ? rear_first : count;
+  depth_m[stress_count] = r * (cos_peak - cos_entry);  // the peak joins as one more entry
+  normal_stresses_Pa(depth_m.data(), stress_count + 1, bekker_modulus, exponent, memory,
+                     nodes.sigma_Pa.data());
+  out.max_normal_stress_Pa = nodes.sigma_Pa[stress_count];
+  if (rear_mirrors_front) {
+    for (std::size_t i = rear_first; i < rear_end; ++i) {
+      nodes.sigma_Pa[i] = nodes.sigma_Pa[i - rear_first];
     }
   }
 
@@ -466,11 +479,13 @@ WheelSoilForces evaluate_wheel_soil(const WheelGeometry& wheel, const SoilParame
   // (1 - exp(-|j_x| / K_x)) sign(j_x), as force and torque densities per radian.
   const double inv_kx = m.inv_shear_modulus;
   for (std::size_t i = 0; i < count; ++i) {
-    const double jx_m =
-        r * ((entry_rad - nodes.theta[i]) - (1.0 - s) * (sin_entry - nodes.sin[i]));
+    nodes.jx_m[i] = r * ((entry_rad - nodes.theta[i]) - (1.0 - s) * (sin_entry - nodes.sin[i]));
+    nodes.decay[i] = -std::abs(nodes.jx_m[i]) * inv_kx;
+  }
+  for (std::size_t i = 0; i < count; ++i) nodes.decay[i] = std::exp(nodes.decay[i]);
+  for (std::size_t i = 0; i < count; ++i) {
     const double tau_x_Pa =
-        rim_strength_Pa(m, nodes.sigma_Pa[i]) * shear_mobilisation(jx_m, inv_kx) * sign_of(jx_m);
-    nodes.jx_m[i] = jx_m;
+        rim_strength_Pa(m, nodes.sigma_Pa[i]) * (1.0 - nodes.decay[i]) * sign_of(nodes.jx_m[i]);
     nodes.shear_N_rad[i] = tau_x_Pa * r * b;
     nodes.torque_Nm_rad[i] = nodes.shear_N_rad[i] * r;
   }
@@ -492,8 +507,9 @@ WheelSoilForces evaluate_wheel_soil(const WheelGeometry& wheel, const SoilParame
     }
   }
 
-  // [B4] integrate, piece after piece: F_z = r b ∫(sigma cos + tau sin), thrust = r b ∫ tau cos,
-  // compaction = r b ∫ sigma sin, T = r^2 b ∫ tau (+ grouser moments), F_y, side wall.
+  // [B4] integrate, piece after piece: F_z = r b ∫(sigma cos + tau sin),
+  // thrust = r b ∫ tau cos, compaction = r b ∫ sigma sin, T = r^2 b ∫ tau (+ grouser moments),
+  // F_y, side wall.
   double fz = 0.0, thrust = 0.0, compaction = 0.0, torque = 0.0, lateral = 0.0, side_wall = 0.0;
   for (std::size_t i = 0; i < count; ++i) {
     const double c = nodes.cos[i];
