@@ -19,6 +19,7 @@
 #include <limits>
 #include <numbers>
 #include <stdexcept>
+#include <type_traits>
 
 #include "engine/terramechanics/constants.hpp"
 
@@ -306,13 +307,19 @@ void append_piece(const GaussLegendreRule& rule, double outer_rad, double sin_ou
   const std::size_t first = out.count;
   const auto n = static_cast<std::size_t>(rule.size());
   std::array<double, GaussLegendreRule::kMaxNodes> offset_rad;  // theta - mid, filled below
-  for (std::size_t i = 0; i < n; ++i) {
-    const double t = 0.5 * (1.0 + rule.node(static_cast<int>(i)));
-    const double theta = outer_rad + span_rad * (cluster_at_outer ? t * t : t);
-    out.theta[first + i] = theta;
-    offset_rad[i] = theta - mid_rad;
-    out.weight[first + i] =
-        weight_scale * (cluster_at_outer ? t : 0.5) * rule.weight(static_cast<int>(i));
+  auto fill = [&](auto cluster) {  // one loop per mapping, free of branches
+    for (std::size_t i = 0; i < n; ++i) {
+      const double t = 0.5 * (1.0 + rule.node(static_cast<int>(i)));
+      const double theta = outer_rad + span_rad * (cluster ? t * t : t);
+      out.theta[first + i] = theta;
+      offset_rad[i] = theta - mid_rad;
+      out.weight[first + i] = weight_scale * (cluster ? t : 0.5) * rule.weight(static_cast<int>(i));
+    }
+  };
+  if (cluster_at_outer) {
+    fill(std::true_type{});
+  } else {
+    fill(std::false_type{});
   }
   rotate_by(series_terms(half_rad), sin_mid, cos_mid, offset_rad.data(), n, &out.sin[first],
             &out.cos[first]);
