@@ -111,9 +111,10 @@ double shear_mobilisation(double displacement_m, double inv_modulus) {
 }
 
 // The effects that act node by node ([E4] lateral, [E1] grousers, [E3] side wall), applied on
-// top of the baseline loads at one node; `loads` holds the baseline rim shear on entry.
+// top of the baseline loads at one node; `loads` holds the baseline rim shear on entry and
+// `mobilisation` its 1 - exp(-|j_x| / K_x).
 void apply_node_effects(const ModelContext& m, double theta, double cos_theta, double sigma_Pa,
-                        double jx_m, bool lateral_on, NodeLoads& loads) {
+                        double jx_m, double mobilisation, bool lateral_on, NodeLoads& loads) {
   const double r = m.wheel.radius_m;
   const double b = m.wheel.width_m;
   const SoilParameters& soil = m.soil;
@@ -179,8 +180,7 @@ void apply_node_effects(const ModelContext& m, double theta, double cos_theta, d
              2.0 * soil.cohesion_Pa * std::sqrt(m.passive_coefficient)) +
         0.5 * soil.density_kg_m3 * kStandardGravity_m_s2 * h * h * m.passive_coefficient;
     const double face_N_rad = m.effects.grousers.passive_thrust_factor *
-                              (g.count / (2.0 * kPi)) * face_force_N_m * b *
-                              shear_mobilisation(jx_m, inv_kx);
+                              (g.count / (2.0 * kPi)) * face_force_N_m * b * mobilisation;
     const double tip_N_rad = rim_Pa * tip_mobilisation * shear_radius_m * b;
     const double tread_N_rad = g.tread_ratio * (tip_N_rad - rim_N_rad);
     const double delta_b = std::max(face_N_rad + tread_N_rad, 0.0);
@@ -506,7 +506,7 @@ WheelSoilForces evaluate_wheel_soil(const WheelGeometry& wheel, const SoilParame
     for (std::size_t i = 0; i < count; ++i) {
       NodeLoads loads{nodes.shear_N_rad[i], nodes.torque_Nm_rad[i], 0.0, 0.0};
       apply_node_effects(m, nodes.theta[i], nodes.cos[i], nodes.sigma_Pa[i], nodes.jx_m[i],
-                         lateral_on, loads);
+                         1.0 - nodes.decay[i], lateral_on, loads);
       nodes.shear_N_rad[i] = loads.shear_N_rad;
       nodes.torque_Nm_rad[i] = loads.torque_Nm_rad;
       nodes.lateral_N_rad[i] = loads.lateral_N_rad;
