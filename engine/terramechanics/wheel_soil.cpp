@@ -209,7 +209,7 @@ void apply_node_effects(const ModelContext& m, double theta, double cos_theta, d
 // u^(2k+1)/(2k+1)!, cos u = sum_{k<=K} (-1)^k u^(2k)/(2k)!; the first omitted term bounds the
 // truncation, |u|^(2K+1)/(2K+1)!. Branch-free and several times cheaper than a library sincos,
 // so the loops over nodes vectorise. The term count K follows the largest offset of a piece
-// (series_terms): truncation below 1e-17 up to |u| = 0.72, and below 1e-13 at |u| = pi/2 (a
+// (series_terms): truncation at most 1e-17 up to |u| = 0.717, below 1e-13 at |u| = pi/2 (a
 // contact region spans at most [-pi/2, pi/2]), far below the quadrature error.
 constexpr double factorial(int k) { return k <= 1 ? 1.0 : k * factorial(k - 1); }
 constexpr int kMostSeriesTerms = 9;
@@ -236,10 +236,11 @@ void sincos_series(double u, double& sin_u, double& cos_u) {
   sin_u = u * sin_sum;
   cos_u = cos_sum;
 }
-// Largest |u| for K = 6, 7, 8 terms with truncation below 1e-17 (|u|^(2K+1)/(2K+1)! at the
-// limit: 0.279^13/13! = 9e-18, 0.472^15/15! = 9e-18, 0.718^17/17! = 9e-18); K = 9 up to pi/2.
+// Largest |u| for K = 6, 7, 8 terms with truncation at most 1e-17 (|u|^(2K+1)/(2K+1)! at the
+// limit: 0.279^13/13! = 1.0e-17, 0.472^15/15! = 9.8e-18, 0.717^17/17! = 9.8e-18); K = 9 up to
+// pi/2 (4.4e-14 there).
 constexpr int kFewestSeriesTerms = 6;
-constexpr std::array<double, 3> kSeriesTermLimits_rad = {0.279, 0.472, 0.718};
+constexpr std::array<double, 3> kSeriesTermLimits_rad = {0.279, 0.472, 0.717};
 int series_terms(double max_offset_rad) {
   int terms = kFewestSeriesTerms;
   for (const double limit_rad : kSeriesTermLimits_rad) {
