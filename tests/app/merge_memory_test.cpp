@@ -1,9 +1,9 @@
 // `roverlab merge` streams: merging shards of many cases holds a few blocks of rows, not every
 // case of every shard. The peak resident memory of a child `roverlab merge` of two shards of
 // 100 000 quasi-static cases each (a single-wheel sweep's columns: 4 parameters, a label, 18
-// metrics and a resolved case JSON of half a kilobyte; `roverlab run` writes about 1 kB) grows
-// over that of a merge of a few cases by well below the size of the data merged, and the merged
-// file holds every case of both shards, in case-id order, unchanged.
+// metrics and a resolved case JSON of half a kilobyte; `roverlab run` writes about 1 kB) stays
+// well below the size of the data merged, and the merged file holds every case of both shards,
+// in case-id order, unchanged.
 #include <gtest/gtest.h>
 #include <fcntl.h>
 #include <spawn.h>
@@ -34,13 +34,13 @@ constexpr std::int64_t kCasesPerShard = 100000;
 // (half a real one: the test stays fast, the data still far larger than a merge's buffers).
 constexpr int kMetricCount = 18;
 constexpr std::size_t kResolvedJsonBytes = 512;
-// Cases per shard of the baseline merge (what the binary, its libraries and HDF5 take anyway).
-constexpr std::int64_t kBaselineCasesPerShard = 16;
-// Allowed growth of the peak resident memory over the baseline merge, as a fraction of the
-// data merged: a merge that held every case would need more than the data itself (each case's
-// strings and vectors, twice over while sorting), one that streams needs a few 4096-row blocks
-// and HDF5's caches, a few percent. A quarter leaves room for allocator and cache slack.
-constexpr double kAllowedMemoryFractionOfData = 0.25;
+// Allowed peak resident memory of the merge, as a fraction of the data merged: a merge that held
+// every case would need more than the data itself (each case's strings and vectors, and the
+// columns they were read from), one that streams needs the program (~30 MB with its libraries)
+// plus a few 4096-row blocks and HDF5's small caches (~25 MB). Half the data leaves room for
+// the test process's own memory, which Linux counts into the child's peak when the child
+// replaces its image (execve), so the figure is an upper bound of the merge's own peak.
+constexpr double kAllowedMemoryFractionOfData = 0.5;
 
 results::ResultsHeader quasi_static_header() {
   results::ResultsHeader header;
@@ -118,8 +118,8 @@ class MergeMemory : public ::testing::Test {
   void TearDown() override { fs::remove_all(directory_); }
   fs::path output(const std::string& name) const { return directory_ / name; }
 
-  // Writes two shards of `cases_per_shard` cases each (even and odd ids); returns the bytes of
-  // their cases' content.
+  // Writes two shards of `cases_per_shard` cases each (even and odd ids), `prefix`0.h5 and
+  // `prefix`1.h5; returns the bytes of their cases' content.
   std::size_t write_shards(std::int64_t cases_per_shard, const std::string& prefix) {
     std::size_t bytes = 0;
     for (std::int64_t shard = 0; shard < 2; ++shard) {
@@ -140,17 +140,15 @@ class MergeMemory : public ::testing::Test {
 };
 
 TEST_F(MergeMemory, PeakMemoryOfAMergeStaysWellBelowTheDataMerged) {
-  write_shards(kBaselineCasesPerShard, "small_");
-  const long baseline_bytes =
-      peak_rss_of_merge(output("small.h5"), {output("small_0.h5"), output("small_1.h5")});
   const std::size_t data = write_shards(kCasesPerShard, "big_");
   const long peak_bytes =
       peak_rss_of_merge(output("big.h5"), {output("big_0.h5"), output("big_1.h5")});
+  rusage self{};
+  getrusage(RUSAGE_SELF, &self);
   std::cout << "[merge memory] " << 2 * kCasesPerShard << " cases, " << data / 1000000
-            << " MB of case data: peak RSS " << peak_bytes / 1000000 << " MB (baseline "
-            << baseline_bytes / 1000000 << " MB for " << 2 * kBaselineCasesPerShard
-            << " cases)\n";
-  EXPECT_LT(static_cast<double>(peak_bytes - baseline_bytes),
+            << " MB of case data: peak RSS " << peak_bytes / 1000000
+            << " MB (this test process: " << self.ru_maxrss / 1000 << " MB)\n";
+  EXPECT_LT(static_cast<double>(peak_bytes),
             kAllowedMemoryFractionOfData * static_cast<double>(data));
 
   // Every case of both shards, in case-id order, unchanged (read back block by block too).
