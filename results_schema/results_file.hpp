@@ -165,16 +165,16 @@ class ResultsWriter {
   /// (a 30-channel study: 16 MB) when cases carry long series.
   static constexpr std::size_t kWriteBlockSamples = 65536;
 
-  /// Creates (truncating) `path` and writes the header. Throws std::invalid_argument for a bad
-  /// header (empty, duplicate or ill-formed column name; NUL in a string) and Hdf5Error when
-  /// the file cannot be created or written.
+  /// Creates (truncating) `path`, with an empty integrity block in front, and writes the
+  /// header. Throws std::invalid_argument for a bad header (empty, duplicate or ill-formed
+  /// column name; NUL in a string) and Hdf5Error when the file cannot be created or written.
   static ResultsWriter create(const std::filesystem::path& path, const ResultsHeader& header);
 
   ResultsWriter(ResultsWriter&&) noexcept;
   ResultsWriter& operator=(ResultsWriter&&) noexcept;
   ResultsWriter(const ResultsWriter&) = delete;
   ResultsWriter& operator=(const ResultsWriter&) = delete;
-  /// Closes the file without provenance if close() was not called; never throws.
+  /// Closes (and seals) the file without provenance if close() was not called; never throws.
   ~ResultsWriter();
 
   /// Appends one case. Throws std::invalid_argument if the parameter, label or metric count
@@ -190,8 +190,10 @@ class ResultsWriter {
   /// Hdf5Error on I/O failure.
   void flush();
 
-  /// Writes the buffered rows and the provenance attributes, then closes the file. A second
-  /// call does nothing. The writer is closed afterwards even if this throws (Hdf5Error).
+  /// Writes the buffered rows and the provenance attributes, closes the file and seals it
+  /// (writes its integrity block, seal_results_file; a file whose block write failed stays
+  /// unsealed). A second call does nothing. The writer is closed afterwards even if this throws
+  /// (Hdf5Error).
   void close(const Provenance& provenance);
 
   /// True until close() (or destruction); false for a moved-from writer.
