@@ -160,19 +160,35 @@ void check_soil_with_wheel(const SoilSpec& soil, const tm::WheelGeometry& wheel,
              "every slip in [-1, 1]",
              "a0 = " + input::format_number(p.a0) + ", a1 = " + input::format_number(p.a1));
   }
-  const bool needs_density = effects.bulldozing.enabled || effects.grousers.enabled;
+  const bool needs_density = effects.bulldozing.enabled || grousers_act(wheel.grousers, effects);
   if (needs_density && std::isnan(p.density_kg_m3)) {
     sink.add(soil_pointer + "/density_kg_m3",
              "a density > 0 [kg/m^3] (the bulldozing and grouser effects need the soil weight)",
              "nothing");
   }
-  if (effects.grousers.enabled && (wheel.grousers.count == 0 || wheel.grousers.height_m <= 0.0)) {
+  // Grousers without height: a count with nothing standing on the rim is a forgotten height,
+  // not a smooth wheel (count 0 is the smooth wheel).
+  if (grousers_act(wheel.grousers, effects) && !(wheel.grousers.height_m > 0.0)) {
     sink.add(effects_pointer + "/grousers",
-             "a wheel with grousers (wheel/grousers/count > 0 and height_m > 0) when the grousers "
-             "effect is on",
+             "a grouser height > 0 (wheel grousers height_m) when the grousers effect is on and "
+             "the wheel has grousers (count > 0; count 0 is a smooth wheel)",
              "count " + std::to_string(wheel.grousers.count) + ", height_m " +
                  input::format_number(wheel.grousers.height_m));
   }
+}
+
+bool grousers_act(const tm::Grousers& grousers, const tm::EffectSet& effects) {
+  return effects.grousers.enabled && grousers.count > 0;
+}
+
+std::string grouser_effect_note(const tm::Grousers& grousers, const tm::EffectSet& effects) {
+  if (!effects.grousers.enabled || grousers_act(grousers, effects)) return "";
+  return "grousers effect on, but the wheel has no grousers (count 0): a smooth wheel, the "
+         "effect contributes nothing";
+}
+
+void write_notes(const std::vector<std::string>& notes, Json& out) {
+  if (!notes.empty()) out["notes"] = notes;
 }
 
 Json soil_json(const SoilSpec& soil) {

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "common/json_fields.hpp"
 #include "engine/terramechanics/constants.hpp"
@@ -113,10 +114,23 @@ tm::WheelGeometry read_wheel(const input::Json& wheel, const std::string& pointe
 tm::EffectSet read_effects(const input::Json& effects, const std::string& pointer,
                            const tm::SoilParameters& soil, input::ErrorSink& sink);
 /// Cross-checks of soil and wheel together (k_c/b + k_phi > 0, density where an effect needs
-/// it, grousers present when the grouser effect is on).
+/// it, a grouser height when the grouser effect is on and the wheel has grousers). A wheel
+/// without grousers (count 0) under the grouser effect is no error: it is a smooth wheel, the
+/// effect contributes nothing (engine/terramechanics/wheel_soil.cpp [E1]), and
+/// grouser_effect_notes says so.
 void check_soil_with_wheel(const SoilSpec& soil, const tm::WheelGeometry& wheel,
                            const tm::EffectSet& effects, const std::string& soil_pointer,
                            const std::string& effects_pointer, input::ErrorSink& sink);
+
+/// Whether the grouser effect acts on a wheel with these grousers (count > 0).
+[[nodiscard]] bool grousers_act(const tm::Grousers& grousers, const tm::EffectSet& effects);
+/// The note of a valid input that does less than it may suggest: the grouser effect on a wheel
+/// without grousers (count 0). Empty when the effect is off or acts.
+[[nodiscard]] std::string grouser_effect_note(const tm::Grousers& grousers,
+                                              const tm::EffectSet& effects);
+/// Writes `notes` as the resolved JSON's "notes" (an array of strings; the channel for remarks
+/// on a valid study, which carry no status), and nothing when there are none.
+void write_notes(const std::vector<std::string>& notes, input::Json& out);
 
 /// Resolved JSON of each part (SI; angles in degrees for *_deg keys).
 input::Json soil_json(const SoilSpec& soil);

@@ -159,6 +159,10 @@ void write_rover_common(const RoverCommon& common, Json& out) {
   out["time_step_s"] = common.time_step_s;
   out["gravity_m_s2"] = common.gravity_m_s2;
   out["effects"] = effects_json(common.effects);
+  if (const std::string note = rover_grouser_effect_note(common.rover.chassis, common.effects);
+      !note.empty()) {
+    write_notes({note}, out);
+  }
   Json model = Json::object();
   FieldWriter m(model);
   ModelSettings settings = common.model;

@@ -149,6 +149,24 @@ void check_soil_with_rover(const SoilSpec& soil, const rover::ChassisSpec& chass
   }
 }
 
+std::string rover_grouser_effect_note(const rover::ChassisSpec& chassis,
+                                      const tm::EffectSet& effects) {
+  if (!effects.grousers.enabled) return "";
+  std::string smooth;
+  std::size_t count = 0;
+  for (const rover::WheelSpec& w : chassis.wheels) {
+    if (grousers_act(w.grousers, effects)) continue;
+    smooth += (smooth.empty() ? "" : ", ") + w.name;
+    ++count;
+  }
+  if (count == 0) return "";
+  const std::string which = count == chassis.wheels.size() ? std::string("no wheel has grousers")
+                            : count == 1 ? "wheel " + smooth + " has no grousers"
+                                         : "wheels " + smooth + " have no grousers";
+  return "grousers effect on, but " + which +
+         " (count 0): smooth wheels, the effect contributes nothing to them";
+}
+
 void write_rover_design(const RoverDesignSpec& rover, Json& out) {
   out["rover"] = rover.custom ? rover.source : Json(rover.design);
   Json summary = Json::object();

@@ -68,6 +68,11 @@ void check_soil_with_rover(const SoilSpec& soil, const rover::ChassisSpec& chass
                            const tm::EffectSet& effects, const std::string& soil_pointer,
                            const std::string& effects_pointer, input::ErrorSink& sink);
 
+/// The note when the grouser effect is on but some or all wheels have no grousers (count 0:
+/// smooth wheels, the effect contributes nothing to them); empty otherwise.
+[[nodiscard]] std::string rover_grouser_effect_note(const rover::ChassisSpec& chassis,
+                                                    const tm::EffectSet& effects);
+
 /// Resolved JSON: {"rover": name} members, a summary of the design, and the drive command.
 void write_rover_design(const RoverDesignSpec& rover, input::Json& out);
 input::Json drive_command_json(const DriveCommand& drive);

@@ -164,6 +164,10 @@ Json SingleWheelStudy::resolved() const {
   out["passes"] = spec_.passes;
   out["mode"] = spec_.mode == SingleWheelMode::dynamic ? "dynamic" : "quasi_static";
   out["effects"] = effects_json(spec_.effects);
+  if (const std::string note = grouser_effect_note(spec_.wheel.grousers, spec_.effects);
+      !note.empty()) {
+    write_notes({note}, out);
+  }
   Json model = Json::object();
   FieldWriter m(model);
   model_settings_fields(m, spec_.model);

@@ -89,7 +89,7 @@ TEST(SweepStudy, ExampleIs24PointsOf7Slips) {
   EXPECT_EQ(parameters, (std::vector<std::string>{"sweep.wheel.radius_m",
                                                   "sweep.wheel.grousers.count", "slip",
                                                   "slip_angle_deg", "pass", "vertical_load_N"}));
-  EXPECT_EQ(labels, (std::vector<std::string>{"sweep.soil", "sweep.effects", "soil", "mode"}));
+  EXPECT_EQ(labels, (std::vector<std::string>{"sweep.soil", "soil", "mode"}));
   EXPECT_EQ(sweep.parameter_columns()[0].unit, "m");
   EXPECT_EQ(sweep.metric_columns().size(), metric(SingleWheelMetric::count));
 
@@ -101,8 +101,8 @@ TEST(SweepStudy, ExampleIs24PointsOf7Slips) {
   EXPECT_EQ(csv[1].index, 0u);
   EXPECT_EQ(csv[2].header, "/wheel/grousers/count");
   EXPECT_EQ(csv[2].index, 1u);
-  EXPECT_EQ(csv[4].header, "slip");
-  EXPECT_EQ(csv[4].index, 2u);
+  EXPECT_EQ(csv[3].header, "slip");
+  EXPECT_EQ(csv[3].index, 2u);
   const std::vector<double> p = sweep.case_parameters(0);
   for (const auto& column : csv) {
     if (column.source == studies::CsvColumn::Source::parameter) {
@@ -111,7 +111,7 @@ TEST(SweepStudy, ExampleIs24PointsOf7Slips) {
   }
 }
 
-TEST(SweepStudy, CasesFollowPointsInGridThenZipOrder) {
+TEST(SweepStudy, CasesFollowPointsInGridOrderLastAxisFastest) {
   const auto study = parse_study_or_sweep(load(kExample), kExample.string(), kDefaultMaxCases);
   const SweepStudy& sweep = as_sweep(*study);
   // Point j = ((radius * 2) + soil) * 4 + grouser step; 7 slips per point.
@@ -123,7 +123,7 @@ TEST(SweepStudy, CasesFollowPointsInGridThenZipOrder) {
     EXPECT_DOUBLE_EQ(p[0], (std::vector<double>{0.08, 0.10, 0.12})[j / 8]);
     EXPECT_EQ(l[0], (j / 4) % 2 == 0 ? "mit_dry_sand_tuned" : "cloddy");
     EXPECT_EQ(p[1], 9.0 * static_cast<double>(j % 4));
-    EXPECT_EQ(l[2], l[0]);  // the inner study's soil label agrees
+    EXPECT_EQ(l[1], l[0]);  // the inner study's soil label agrees
     const double slips[] = {0.04, 0.15, 0.24, 0.35, 0.46, 0.57, 0.66};
     EXPECT_EQ(p[2], slips[i % 7]);
   }
@@ -144,13 +144,20 @@ TEST(SweepStudy, CaseResolvedCarriesTheSweptValues) {
   EXPECT_EQ(c["soil_name"], "cloddy");
   EXPECT_TRUE(c["effects"].contains("grousers"));
   EXPECT_EQ(c["slips"], Json::parse("[0.66]"));
-  EXPECT_FALSE(study->case_resolved(0)["effects"].contains("grousers"));  // count 0: no effect
+  EXPECT_FALSE(c.contains("notes"));
+  // Count 0: the effect stays on and the case notes that it contributes nothing.
+  const Json smooth = study->case_resolved(0);
+  EXPECT_EQ(smooth["wheel"]["grousers"]["count"], 0);
+  EXPECT_TRUE(smooth["effects"].contains("grousers"));
+  ASSERT_TRUE(smooth.contains("notes"));
+  ASSERT_EQ(smooth["notes"].size(), 1u);
+  EXPECT_NE(smooth["notes"][0].get<std::string>().find("no grousers (count 0)"), std::string::npos);
 
   const Json r = study->resolved();
   EXPECT_EQ(r["sweep_points"], 24);
   EXPECT_EQ(r["cases"], 168);
   EXPECT_FALSE(r["base"].contains("sweep"));
-  EXPECT_TRUE(r["sweep"].contains("zip"));
+  EXPECT_TRUE(r["sweep"].contains("grid"));
 }
 
 TEST(SweepStudy, EveryCaseOfTheExampleRunsWithFiniteMetrics) {
@@ -179,6 +186,50 @@ TEST(SweepStudy, GrousersRaiseDrawbarPullInTheSweep) {
       EXPECT_GT(study->run_case(grousers18).metrics[dp], study->run_case(smooth).metrics[dp])
           << "group " << group << " slip " << s;
     }
+  }
+}
+
+TEST(SweepStudy, GrouserCountSweepStartsAtTheSmoothWheel) {
+  // The natural design sweep: the grouser count over 0, 9, 18 with the grousers effect on at
+  // every point (no zip of effects). Count 0 is the smooth wheel, bit for bit the result
+  // without the grousers effect (and without grousers), in both modes; the drawbar pull grows
+  // with the count at s = 0.3.
+  for (const char* mode : {"quasi_static", "dynamic"}) {
+    SCOPED_TRACE(mode);
+    Json document =
+        table4_with(R"({"grid": [{"pointer": "/wheel/grousers/count", "values": [0, 9, 18]}]})");
+    document["slips"] = Json::array({0.3});
+    document["mode"] = mode;
+    ASSERT_TRUE(document["effects"].contains("grousers"));
+    const auto study = parse_study_or_sweep(document, "count.json", kDefaultMaxCases);
+    ASSERT_EQ(study->case_count(), 3u);
+    std::vector<studies::CaseOutcome> outcomes;
+    for (std::size_t i = 0; i < study->case_count(); ++i) {
+      outcomes.push_back(study->run_case(i));
+      ASSERT_EQ(outcomes.back().status, CaseStatus::ok) << outcomes.back().message;
+    }
+
+    Json smooth = document;
+    smooth.erase("sweep");
+    smooth["wheel"].erase("grousers");
+    smooth["effects"].erase("grousers");
+    const auto reference = parse_study_or_sweep(smooth, "smooth.json", kDefaultMaxCases);
+    ASSERT_EQ(reference->case_count(), 1u);
+    const studies::CaseOutcome smooth_outcome = reference->run_case(0);
+    ASSERT_EQ(smooth_outcome.status, CaseStatus::ok) << smooth_outcome.message;
+    EXPECT_TRUE(same_bits(outcomes[0].metrics, smooth_outcome.metrics));
+
+    const std::size_t dp = metric(SingleWheelMetric::drawbar_pull_N);
+    EXPECT_GT(outcomes[1].metrics[dp], outcomes[0].metrics[dp]);
+    EXPECT_GT(outcomes[2].metrics[dp], outcomes[1].metrics[dp]);
+
+    // Only the count-0 case carries the note that the effect contributes nothing.
+    const Json zero = study->case_resolved(0);
+    ASSERT_TRUE(zero.contains("notes"));
+    EXPECT_NE(zero["notes"].dump().find("smooth wheel"), std::string::npos);
+    EXPECT_FALSE(study->case_resolved(1).contains("notes"));
+    EXPECT_FALSE(study->case_resolved(2).contains("notes"));
+    EXPECT_FALSE(reference->case_resolved(0).contains("notes"));  // effect off: nothing to say
   }
 }
 

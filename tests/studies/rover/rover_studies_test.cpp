@@ -11,9 +11,13 @@
 //  - Obstacle: a step is surmounted up to some height > 0 and not up to the upper bound; the
 //    result lies in its bracket.
 //  - BadInputs: study-specific keys give their pointers; the resolved document parses back.
+//  - GrouserCountSweep: a sweep of the "wheels" grouser count from 0 with the grousers effect
+//    on: count 0 and the built-in smooth wheels under the effect are the smooth rover without
+//    the effect bit for bit (with a note), and the climb slip falls as the count grows.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <iostream>
 #include <numbers>
 #include <string>
@@ -21,6 +25,7 @@
 #include "engine/rover/builtin_designs.hpp"
 #include "studies/rover/rover_studies.hpp"
 #include "studies/study.hpp"
+#include "sweep/sweep_study.hpp"
 #include "tests/support/study_errors.hpp"
 
 namespace roverlab::studies {
@@ -196,6 +201,78 @@ TEST(RoverStudies, BadInputsGivePointersAndResolvedParsesBack) {
     EXPECT_EQ(twice, once) << type;
     EXPECT_EQ(study->type(), type);
   }
+}
+
+TEST(RoverStudies, GrouserCountSweepOfTheWheelsStartsAtSmoothWheels) {
+  // ExoTeR climbing 10 deg (short run) with the grousers effect on at every point of a sweep
+  // over the grouser count of every wheel (10 mm grousers).
+  Json doc = base("slope_climb");
+  doc["slope_deg"] = Json::array({10.0});
+  doc["effects"] = {{"grousers", Json::object()}};
+  doc["wheels"] = {{"grousers", {{"count", 18}, {"height_m", 0.01}, {"tread_ratio", 0.15}}}};
+  doc["sweep"] = {{"grid", Json::array({{{"pointer", "/wheels/grousers/count"},
+                                         {"values", Json::array({0, 9, 18})}}})}};
+  const auto study = sweep::parse_study_or_sweep(doc, "count.json", sweep::kNoCaseLimit);
+  ASSERT_EQ(study->case_count(), 3U);
+  std::vector<CaseOutcome> outcomes;
+  for (std::size_t i = 0; i < study->case_count(); ++i) {
+    outcomes.push_back(study->run_case(i));
+    ASSERT_EQ(outcomes.back().status, CaseStatus::ok) << outcomes.back().message;
+  }
+
+  // The built-in (smooth) wheels without the effect, and with the effect but no override.
+  Json smooth = doc;
+  smooth.erase("sweep");
+  smooth.erase("wheels");
+  Json smooth_with_effect = smooth;
+  smooth.erase("effects");
+  const auto reference = parse_study(smooth, "smooth.json");
+  const auto with_effect = parse_study(smooth_with_effect, "smooth_effect.json");
+  const CaseOutcome smooth_outcome = reference->run_case(0);
+  const CaseOutcome with_effect_outcome = with_effect->run_case(0);
+  ASSERT_EQ(smooth_outcome.status, CaseStatus::ok) << smooth_outcome.message;
+  ASSERT_EQ(with_effect_outcome.status, CaseStatus::ok) << with_effect_outcome.message;
+  auto same_bits = [](const std::vector<double>& a, const std::vector<double>& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+  };
+  EXPECT_TRUE(same_bits(outcomes[0].metrics, smooth_outcome.metrics));
+  EXPECT_TRUE(same_bits(with_effect_outcome.metrics, smooth_outcome.metrics));
+
+  std::size_t slip = study->metric_columns().size();
+  for (std::size_t m = 0; m < study->metric_columns().size(); ++m) {
+    if (study->metric_columns()[m].name == "mean_slip") slip = m;
+  }
+  ASSERT_LT(slip, study->metric_columns().size());
+  std::cout << "[grouser count sweep] ExoTeR 10 deg mean slip, 0/9/18 grousers: "
+            << outcomes[0].metrics[slip] << " / " << outcomes[1].metrics[slip] << " / "
+            << outcomes[2].metrics[slip] << "\n";
+  EXPECT_LT(outcomes[1].metrics[slip], outcomes[0].metrics[slip]);
+  EXPECT_LT(outcomes[2].metrics[slip], outcomes[1].metrics[slip]);
+
+  // The smooth cases under the effect say that it contributes nothing; the others do not.
+  const Json zero = study->case_resolved(0);
+  ASSERT_TRUE(zero.contains("notes"));
+  EXPECT_NE(zero["notes"].dump().find("no wheel has grousers"), std::string::npos);
+  ASSERT_TRUE(with_effect->resolved().contains("notes"));
+  EXPECT_FALSE(study->case_resolved(1).contains("notes"));
+  EXPECT_FALSE(reference->resolved().contains("notes"));
+}
+
+TEST(RoverStudies, GrouserEffectNoteNamesTheSmoothWheels) {
+  rover::ChassisSpec chassis = rover::builtin_design("exoter");
+  ASSERT_GE(chassis.wheels.size(), 2U);
+  tm::EffectSet effects;
+  EXPECT_EQ(rover_grouser_effect_note(chassis, effects), "");  // effect off
+  effects.grousers.enabled = true;
+  EXPECT_NE(rover_grouser_effect_note(chassis, effects).find("no wheel has grousers"),
+            std::string::npos);
+  for (rover::WheelSpec& w : chassis.wheels) w.grousers = {18, 0.01, 0.1};
+  EXPECT_EQ(rover_grouser_effect_note(chassis, effects), "");  // every wheel has grousers
+  chassis.wheels.front().grousers = {};
+  const std::string note = rover_grouser_effect_note(chassis, effects);
+  EXPECT_NE(note.find("wheel " + chassis.wheels.front().name + " has no grousers"),
+            std::string::npos)
+      << note;
 }
 
 }  // namespace
