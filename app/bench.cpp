@@ -63,7 +63,8 @@ Figure time_per_call(const std::function<void(long)>& operation, const BenchOpti
   return {per_call[per_call.size() / 2], per_call.front(), per_call.back()};
 }
 
-// The bench wheel and soil: the default study's (RCAST Table 4 soil, r = 0.1 m, b = 0.06 m).
+// The bench wheel and soil: the Table 4 study's (studies/examples/single_wheel_table4.json:
+// RCAST Table 4 soil, r = 0.1 m, b = 0.06 m, 18 x 10 mm grousers).
 tm::WheelGeometry bench_wheel() { return {0.10, 0.06, {18, 0.010, 0.1}}; }
 tm::SoilParameters bench_soil() { return tm::find_builtin_soil("mit_dry_sand_tuned")->parameters; }
 
@@ -142,12 +143,27 @@ double timed_run(const studies::Study& study, int threads) {
   return elapsed;
 }
 
-// The standard benchmark sweep: the default study's wheel in dynamic mode (ODE carriage, 5 s
+// The single-wheel study of the standard benchmark sweep: the Table 4 study
+// (studies/examples/single_wheel_table4.json) with the bench wheel and soil.
+constexpr const char* kBenchSingleWheelStudy = R"json({
+  "study": "single_wheel",
+  "wheel": {"radius_m": 0.10, "width_m": 0.06,
+            "grousers": {"count": 18, "height_m": 0.010, "tread_ratio": 0.1}},
+  "soil": "mit_dry_sand_tuned",
+  "vertical_load_N": 50.0,
+  "slips": [0.04, 0.15, 0.24, 0.35, 0.46, 0.57, 0.66],
+  "slip_angle_deg": 0.0,
+  "passes": 1,
+  "mode": "quasi_static",
+  "effects": {"grousers": {}, "rolling_resistance": {}}
+})json";
+
+// The standard benchmark sweep: the Table 4 wheel in dynamic mode (ODE carriage, 5 s
 // simulated at 1 ms), 200 cases (25 slips x 8 slip angles) - cases of the cost class of the
 // rover cases the sweeps are for. `quasi_static` gives the 2000-case quasi-static variant,
 // where each case takes ~50 us and the writer's share shows.
 std::unique_ptr<studies::Study> standard_sweep(bool quasi_static) {
-  input::Json doc = input::Json::parse(studies::default_study_source().text);
+  input::Json doc = input::Json::parse(kBenchSingleWheelStudy);
   input::Json slips = input::Json::array(), angles = input::Json::array();
   const int slip_count = quasi_static ? 100 : 25;
   const int angle_count = quasi_static ? 20 : 8;

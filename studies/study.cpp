@@ -14,21 +14,33 @@ namespace {
 using input::ErrorSink;
 using input::Json;
 
-// The built-in default study: the single-wheel testbed of the RCAST paper §3.3 on the Table 4
-// soil with the 18-grouser wheel (identical to studies/examples/single_wheel_table4.json; a
-// test keeps the two equal).
+// The built-in default study: a rover design comparison, the RCAST paper's Table 2 - the
+// ExoMars triple bogie's maximum slope driving and wheel walking (exomars_table1) on cloddy and
+// mixed drift-cloddy soil, a 4-case sweep (identical to studies/examples/exomars_max_slope.json;
+// a test keeps the two equal).
 constexpr const char* kDefaultStudy = R"json({
-  "study": "single_wheel",
-  "description": "RCAST paper §3.3: 18-grouser wheel on the tuned MIT dry sand (Table 4), the 7 slips of §3.3, quasi-static. Wheel size and load are not given in the paper: r = 0.10 m, b = 0.06 m, 10 mm grousers and 50 N are assumed.",
-  "wheel": {"radius_m": 0.10, "width_m": 0.06,
-            "grousers": {"count": 18, "height_m": 0.010, "tread_ratio": 0.1}},
-  "soil": "mit_dry_sand_tuned",
-  "vertical_load_N": 50.0,
-  "slips": [0.04, 0.15, 0.24, 0.35, 0.46, 0.57, 0.66],
-  "slip_angle_deg": 0.0,
-  "passes": 1,
-  "mode": "quasi_static",
-  "effects": {"grousers": {}, "rolling_resistance": {}}
+  "study": "max_slope",
+  "description": "RCAST paper §2.3 / Table 2: maximum slope of the ExoMars triple bogie (240 kg, built-in exomars_triple_bogie) on the paper's cloddy and mixed_drift_cloddy soils, driving all six wheels at 0.05 m/s rim speed and wheel walking with the paper's Table 1 gait (exomars_table1). The paper reports 18 -> 25 deg (cloddy) and 16 -> 23 deg (mixed drift-cloddy) without -> with wheel walking. ASSUMED, not given by the paper: Mars gravity 3.711 m/s^2 (Table 2 holds Mars soil types and RCAST judged the rover for Mars), wheel tread 18 grousers of 10 mm with tread ratio 0.15 (the grousers effect). Success criterion (studies/rover/rover_studies.hpp): climb speed over the last half of the run >= 0.1 x the nominal speed (slip <= 0.9). Driving runs 10 s, walking 25 s (the 5 s first stage and one 20 s cycle; 45 s runs, two cycles, find the same 0.16 deg bracket on cloddy at 2.3 times the cost), zipped with the locomotion.",
+  "rover": "exomars_triple_bogie",
+  "soil": "cloddy",
+  "gravity_m_s2": 3.711,
+  "drive": {"speed_m_s": 0.05},
+  "locomotion": "drive",
+  "duration_s": 10,
+  "settle_time_s": 1,
+  "wheels": {"grousers": {"count": 18, "height_m": 0.01, "tread_ratio": 0.15}},
+  "effects": {"grousers": {}},
+  "tolerance_deg": 0.25,
+  "max_deg": 40,
+  "sweep": {
+    "grid": [
+      {"pointer": "/soil", "values": ["cloddy", "mixed_drift_cloddy"]}
+    ],
+    "zip": [[
+      {"pointer": "/locomotion", "values": ["drive", "exomars_table1"]},
+      {"pointer": "/duration_s", "values": [10, 25]}
+    ]]
+  }
 }
 )json";
 

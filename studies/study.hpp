@@ -79,7 +79,8 @@ struct StudySource {
 [[nodiscard]] std::unique_ptr<Study> load_study(const StudySource& source);
 /// Reads a file's text; throws input::InputErrors naming the file if it cannot be read.
 [[nodiscard]] StudySource read_study_file(const std::filesystem::path& path);
-/// The built-in default study (the quick start's main job).
+/// The built-in default study (the quick start's main job): the ExoMars maximum slope driving
+/// and walking on two soils, studies/examples/exomars_max_slope.json.
 [[nodiscard]] StudySource default_study_source();
 /// The study type keys known to parse_study.
 [[nodiscard]] std::vector<std::string> study_types();

@@ -17,18 +17,22 @@
 #include "common/json_fields.hpp"
 #include "results_schema/journal.hpp"
 #include "results_schema/results_file.hpp"
+#include "tests/support/scratch_dir.hpp"
 
 namespace roverlab::app {
 namespace {
 
 namespace fs = std::filesystem;
 
-fs::path temp_path(const std::string& name) { return fs::temp_directory_path() / name; }
-
 // Same doubles bit for bit (NaN metrics of failed or not-applicable values included).
 bool bit_identical(const std::vector<double>& a, const std::vector<double>& b) {
   return a.size() == b.size() &&
          (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+}
+
+// The fast single-wheel study of most run tests (7 quasi-static cases).
+std::string table4_study() {
+  return std::string(ROVERLAB_SOURCE_DIR) + "/studies/examples/single_wheel_table4.json";
 }
 
 std::string read_text(const fs::path& path) {
@@ -39,8 +43,10 @@ std::string read_text(const fs::path& path) {
 }
 
 TEST(RunCommand, DefaultStudyWritesResultsAndCsv) {
-  const fs::path h5 = temp_path("roverlab_default_test.h5");
-  const fs::path csv = temp_path("roverlab_default_test.csv");
+  // The built-in default: the ExoMars maximum slope driving and walking on two soils.
+  const test::ScratchDir scratch;
+  const fs::path h5 = scratch.path() / "default_test.h5";
+  const fs::path csv = scratch.path() / "default_test.csv";
   RunArguments args;
   args.output_h5 = h5.string();
   args.csv = csv.string();
@@ -48,26 +54,31 @@ TEST(RunCommand, DefaultStudyWritesResultsAndCsv) {
   args.quiet = true;
   std::ostringstream out, err;
   ASSERT_EQ(run_command(args, out, err), kExitOk) << err.str();
-  EXPECT_NE(out.str().find("7 cases, 7 ok, 0 failed"), std::string::npos) << out.str();
+  EXPECT_NE(out.str().find("4 cases, 4 ok, 0 failed"), std::string::npos) << out.str();
+  // The summary says where the results are.
+  EXPECT_NE(out.str().find(h5.string()), std::string::npos) << out.str();
+  EXPECT_NE(out.str().find(csv.string()), std::string::npos) << out.str();
 
   const results::ResultsFile file = results::read_results(h5);
   EXPECT_EQ(file.schema_name, "roverlab.results");
-  EXPECT_EQ(file.header.study_type, "single_wheel");
-  ASSERT_EQ(file.cases.size(), 7u);
-  EXPECT_EQ(file.cases[0].status, results::CaseStatus::ok);
+  EXPECT_EQ(file.header.study_type, "max_slope");
+  ASSERT_EQ(file.cases.size(), 4u);
+  for (const auto& c : file.cases) EXPECT_EQ(c.status, results::CaseStatus::ok) << c.message;
   EXPECT_FALSE(file.header.resolved_json.empty());
 
   const std::string text = read_text(csv);
-  EXPECT_EQ(text.substr(0, text.find('\n')),
-            "slip,slip_angle_deg,pass,vertical_load_N,drawbar_pull_N,torque_Nm,sinkage_m,"
-            "lateral_force_N");
-  EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 8);
+  const std::string header = text.substr(0, text.find('\n'));
+  EXPECT_EQ(header.rfind("/soil,/locomotion,/duration_s,rover,soil,locomotion,", 0), 0u) << header;
+  EXPECT_NE(header.find("max_slope_deg"), std::string::npos) << header;
+  EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 5);
 }
 
 TEST(RunCommand, CsvValuesRoundTripTheHdf5Values) {
-  const fs::path h5 = temp_path("roverlab_roundtrip_test.h5");
-  const fs::path csv = temp_path("roverlab_roundtrip_test.csv");
+  const test::ScratchDir scratch;
+  const fs::path h5 = scratch.path() / "roundtrip_test.h5";
+  const fs::path csv = scratch.path() / "roundtrip_test.csv";
   RunArguments args;
+  args.study_file = table4_study();
   args.output_h5 = h5.string();
   args.csv = csv.string();
   args.quiet = true;
@@ -87,8 +98,10 @@ TEST(RunCommand, CsvValuesRoundTripTheHdf5Values) {
 }
 
 TEST(RunCommand, SetOverridesApplyBeforeParsing) {
-  const fs::path h5 = temp_path("roverlab_set_test.h5");
+  const test::ScratchDir scratch;
+  const fs::path h5 = scratch.path() / "set_test.h5";
   RunArguments args;
+  args.study_file = table4_study();
   args.output_h5 = h5.string();
   args.quiet = true;
   args.overrides = {"/vertical_load_N=80", "/slips=[0.1,0.2]", "/soil=cloddy",
@@ -102,8 +115,10 @@ TEST(RunCommand, SetOverridesApplyBeforeParsing) {
 }
 
 TEST(RunCommand, BadSetOverrideIsBadInput) {
+  const test::ScratchDir scratch;
   RunArguments args;
-  args.output_h5 = temp_path("roverlab_badset.h5").string();
+  args.study_file = table4_study();
+  args.output_h5 = (scratch.path() / "badset.h5").string();
   args.overrides = {"/no/such/parent=1", "nonsense"};
   std::ostringstream out, err;
   EXPECT_EQ(run_command(args, out, err), kExitBadInput);
@@ -113,6 +128,7 @@ TEST(RunCommand, BadSetOverrideIsBadInput) {
 
 TEST(RunCommand, UnwritableOutputIsAnIoError) {
   RunArguments args;
+  args.study_file = table4_study();
   args.output_h5 = "/nonexistent-dir/x/results.h5";
   args.quiet = true;
   std::ostringstream out, err;
@@ -121,10 +137,12 @@ TEST(RunCommand, UnwritableOutputIsAnIoError) {
 }
 
 TEST(RunCommand, FailedCaseIsRecordedAndOthersKept) {
+  const test::ScratchDir scratch;
   // 5000 N on the small wheel exceeds the bearing capacity at every slip: each case fails
   // with no_equilibrium; the run still completes, writes every case and exits 1.
-  const fs::path h5 = temp_path("roverlab_fail_test.h5");
+  const fs::path h5 = scratch.path() / "fail_test.h5";
   RunArguments args;
+  args.study_file = table4_study();
   args.output_h5 = h5.string();
   args.quiet = true;
   args.overrides = {"/vertical_load_N=5000", "/slips=[0.1,0.2]"};
@@ -137,8 +155,10 @@ TEST(RunCommand, FailedCaseIsRecordedAndOthersKept) {
 }
 
 TEST(RunCommand, MaxCasesRefusesLargeStudies) {
+  const test::ScratchDir scratch;
   RunArguments args;
-  args.output_h5 = temp_path("roverlab_max.h5").string();
+  args.study_file = table4_study();
+  args.output_h5 = (scratch.path() / "max.h5").string();
   args.max_cases = 3;
   std::ostringstream out, err;
   EXPECT_EQ(run_command(args, out, err), kExitBadInput);
@@ -193,12 +213,13 @@ namespace {
 // Results must not depend on the thread count (DESIGN.md): the same study on 1, 2 and 4
 // threads writes identical case datasets (everything but provenance) and an identical CSV file.
 TEST(RunCommand, ResultsDoNotDependOnThreadCount) {
+  const test::ScratchDir scratch;
   const std::string dynamic_study = std::string(ROVERLAB_SOURCE_DIR) + "/studies/examples/single_wheel_cmu_smooth.json";
   std::vector<results::ResultsFile> files;
   std::vector<std::string> csvs;
   for (const int threads : {1, 2, 4}) {
-    const fs::path h5 = temp_path("roverlab_threads_" + std::to_string(threads) + ".h5");
-    const fs::path csv = temp_path("roverlab_threads_" + std::to_string(threads) + ".csv");
+    const fs::path h5 = scratch.path() / ("threads_" + std::to_string(threads) + ".h5");
+    const fs::path csv = scratch.path() / ("threads_" + std::to_string(threads) + ".csv");
     RunArguments args;
     args.study_file = dynamic_study;
     args.output_h5 = h5.string();
@@ -238,8 +259,10 @@ namespace {
 // --shard K/N partitions the cases deterministically; merging the shards gives the file of a
 // single-machine run (everything but provenance identical).
 TEST(ShardAndMerge, MergedShardsEqualASingleRun) {
+  const test::ScratchDir scratch;
   auto run_to = [](const fs::path& h5, int k, int n) {
     RunArguments args;
+    args.study_file = table4_study();
     args.output_h5 = h5.string();
     args.quiet = true;
     args.shard_index = k;
@@ -247,15 +270,15 @@ TEST(ShardAndMerge, MergedShardsEqualASingleRun) {
     std::ostringstream out, err;
     EXPECT_EQ(run_command(args, out, err), kExitOk) << err.str();
   };
-  const fs::path whole = temp_path("roverlab_whole.h5");
+  const fs::path whole = scratch.path() / "whole.h5";
   run_to(whole, 1, 1);
   std::vector<std::string> shards;
   for (int k = 1; k <= 3; ++k) {
-    shards.push_back(temp_path("roverlab_shard_" + std::to_string(k) + ".h5").string());
+    shards.push_back((scratch.path() / ("shard_" + std::to_string(k) + ".h5")).string());
     run_to(shards.back(), k, 3);
   }
   EXPECT_EQ(results::read_results(shards[0]).cases.size(), 3u);  // ids 0, 3, 6 of 7
-  const fs::path merged = temp_path("roverlab_merged.h5");
+  const fs::path merged = scratch.path() / "merged.h5";
   std::ostringstream out, err;
   ASSERT_EQ(merge_command(merged.string(), shards, out, err), kExitOk) << err.str();
   const auto a = results::read_results(whole);
@@ -270,7 +293,7 @@ TEST(ShardAndMerge, MergedShardsEqualASingleRun) {
   }
   // The same shard twice is refused.
   std::ostringstream out2, err2;
-  EXPECT_EQ(merge_command(temp_path("roverlab_bad_merge.h5").string(), {shards[0], shards[0]}, out2, err2),
+  EXPECT_EQ(merge_command((scratch.path() / "bad_merge.h5").string(), {shards[0], shards[0]}, out2, err2),
             kExitBadInput);
   EXPECT_NE(err2.str().find("more than one shard"), std::string::npos) << err2.str();
 }
@@ -299,10 +322,6 @@ namespace {
 const std::vector<std::string> kSlowOverrides = {
     "/mode=\"dynamic\"", "/slips=[0.05,0.1,0.15,0.2,0.25,0.3,0.35,0.4,0.45,0.5,0.55,0.6,0.65,0.7,0.75,0.8]",
     "/dynamic={\"time_step_s\": 0.0002, \"settle_time_s\": 1.0, \"average_time_s\": 1.0}"};
-
-std::string table4_study() {
-  return std::string(ROVERLAB_SOURCE_DIR) + "/studies/examples/single_wheel_table4.json";
-}
 
 // Starts `roverlab run` on the slow study writing `output`; sends `signal` once some cases are
 // journalled; returns the wait status.
@@ -339,9 +358,10 @@ int run_and_signal(const fs::path& output, int signal) {
 // file and a journal; `--resume` finishes with every case exactly once and results identical
 // to an uninterrupted run.
 TEST(CrashSafety, KillNineThenResumeEqualsAnUninterruptedRun) {
+  const test::ScratchDir scratch;
   const std::string study = table4_study();
   const std::vector<std::string> overrides = kSlowOverrides;
-  const fs::path killed = temp_path("roverlab_killed.h5");
+  const fs::path killed = scratch.path() / "killed.h5";
   const int status = run_and_signal(killed, SIGKILL);
   ASSERT_TRUE(WIFSIGNALED(status)) << "the run finished before it could be killed";
 
@@ -365,7 +385,7 @@ TEST(CrashSafety, KillNineThenResumeEqualsAnUninterruptedRun) {
 
   RunArguments whole = resume;
   whole.resume = false;
-  whole.output_h5 = temp_path("roverlab_unkilled.h5").string();
+  whole.output_h5 = (scratch.path() / "unkilled.h5").string();
   std::ostringstream out2, err2;
   ASSERT_EQ(run_command(whole, out2, err2), kExitOk) << err2.str();
 
@@ -389,7 +409,8 @@ namespace {
 // Ctrl-C: running cases finish, the finished ones are kept in a readable file, the journal
 // stays for --resume, exit code 1.
 TEST(CrashSafety, InterruptStopsCleanlyAndKeepsFinishedCases) {
-  const fs::path interrupted = temp_path("roverlab_interrupted.h5");
+  const test::ScratchDir scratch;
+  const fs::path interrupted = scratch.path() / "interrupted.h5";
   const int status = run_and_signal(interrupted, SIGINT);
   ASSERT_TRUE(WIFEXITED(status)) << "SIGINT must end the run through its own exit path";
   EXPECT_EQ(WEXITSTATUS(status), kExitCasesFailed);

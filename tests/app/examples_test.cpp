@@ -1,5 +1,5 @@
 // Every example study in studies/examples/ passes `roverlab check`; the built-in default study
-// is the Table 4 example.
+// is the ExoMars maximum-slope example (a rover design comparison).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -7,6 +7,7 @@
 
 #include "app/run_command.hpp"
 #include "studies/study.hpp"
+#include "sweep/sweep_study.hpp"
 
 namespace roverlab::app {
 namespace {
@@ -28,11 +29,16 @@ TEST(Examples, EveryExampleFilePassesCheck) {
   EXPECT_GE(files, 2);
 }
 
-TEST(Examples, DefaultStudyIsTheTable4Example) {
+TEST(Examples, DefaultStudyIsTheExomarsMaxSlopeExample) {
   const auto example = studies::read_study_file(
-      fs::path(ROVERLAB_SOURCE_DIR) / "studies/examples/single_wheel_table4.json");
+      fs::path(ROVERLAB_SOURCE_DIR) / "studies/examples/exomars_max_slope.json");
   const auto builtin = studies::default_study_source();
   EXPECT_EQ(input::Json::parse(example.text), input::Json::parse(builtin.text));
+  // A rover design comparison: driving and walking on two soils.
+  const auto study = sweep::parse_study_or_sweep(input::parse_json_text(builtin.text, builtin.path),
+                                                 builtin.path, kDefaultMaxCases);
+  EXPECT_EQ(study->type(), "max_slope");
+  EXPECT_EQ(study->case_count(), 4u);
 }
 
 }  // namespace
