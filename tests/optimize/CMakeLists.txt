@@ -1,1 +1,2 @@
-roverlab_add_test(optimize_test SOURCES least_squares_test.cpp levenberg_marquardt_test.cpp LIBS roverlab_optimize)
+roverlab_add_test(optimize_test SOURCES solvers_test.cpp least_squares_test.cpp levenberg_marquardt_test.cpp
+  LIBS roverlab_optimize)

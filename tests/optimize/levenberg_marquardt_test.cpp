@@ -1,7 +1,8 @@
-// Tests of optimize/levenberg_marquardt: the oracles of least_squares_test.cpp (closed-form
-// fits, Rosenbrock, an active bound, invalid regions, callback errors, determinism, standard
-// errors against ordinary linear regression), concurrency without a lock, and a cross-check
-// of the two solvers (Levenberg–Marquardt against Ipopt) on the same problems.
+// Tests of optimize/levenberg_marquardt beyond the oracles both solvers meet (solvers_test.cpp):
+// the exact active bound, Ipopt's validation messages word for word, non-finite residuals,
+// what a failed or limited solve returns, concurrency and nesting without a lock, the stopping
+// tests, and a cross-check of the two solvers (Levenberg–Marquardt against Ipopt) on the same
+// problems.
 #include "optimize/levenberg_marquardt.hpp"
 
 #include <gtest/gtest.h>
@@ -28,10 +29,7 @@ using test::exponential_root_problem;
 using test::invalid_options;
 using test::InvalidProblems;
 using test::invalid_problems;
-using test::invalid_region_problem;
-using test::LinearFitData;
 using test::message_of;
-using test::output_of_typical_solves;
 using test::rank_deficient_problem;
 using test::rosenbrock_problem;
 using test::throwing_after;
@@ -42,12 +40,6 @@ using test::unevaluable_start_problem;
 // Gauss–Newton converges quadratically, so the error is orders of magnitude below this (the
 // brief asks for 1e-6).
 constexpr double kRecoveryRelativeTolerance = 1e-6;
-// Distance of the Rosenbrock solution from (1, 1): a zero-residual minimum, as above.
-constexpr double kRosenbrockTolerance = 1e-6;
-// Standard errors against the analytic formula: the central-difference Jacobian of a linear
-// model is exact up to rounding (~1e-16 / 1e-6 relative step ≈ 1e-10), and the fitted point
-// enters the residual sum of squares only to second order.
-constexpr double kStandardErrorRelativeTolerance = 1e-6;
 // Agreement of the two solvers' parameters (relative to max(|x|, 1)): each stops within ~1e-8
 // (scaled gradient or step) of the same optimum; the Ipopt iterate on an active bound stays
 // ~mu / multiplier ≲ 1e-9 inside it. The brief asks for 1e-6.
@@ -110,28 +102,7 @@ void expect_solvers_agree(const BoundedLeastSquaresProblem& problem) {
   EXPECT_NEAR(lm.cost, ipopt.cost, kSolverAgreementTolerance * std::max(ipopt.cost, 1.0));
 }
 
-TEST(LevenbergMarquardt, ExponentialDecayFitRecoversParameters) {
-  const DecayData data;
-  const LeastSquaresResult result = solve_bounded_levenberg_marquardt(decay_problem(data));
-  ASSERT_EQ(result.status, LeastSquaresStatus::converged) << result.message;
-  EXPECT_NEAR(result.x[0], DecayData::kA, kRecoveryRelativeTolerance * DecayData::kA);
-  EXPECT_NEAR(result.x[1], DecayData::kB, kRecoveryRelativeTolerance * DecayData::kB);
-  EXPECT_NEAR(result.x[2], DecayData::kC, kRecoveryRelativeTolerance * DecayData::kC);
-  EXPECT_LT(result.cost, 1e-12);
-  ASSERT_EQ(result.residuals.size(), data.t.size());
-  EXPECT_GT(result.iterations, 0);
-  EXPECT_GT(result.residual_evaluations, result.iterations);
-}
-
-TEST(LevenbergMarquardt, RosenbrockReachesMinimumFromClassicStart) {
-  const LeastSquaresResult result = solve_bounded_levenberg_marquardt(rosenbrock_problem());
-  ASSERT_EQ(result.status, LeastSquaresStatus::converged) << result.message;
-  EXPECT_NEAR(result.x[0], 1.0, kRosenbrockTolerance);
-  EXPECT_NEAR(result.x[1], 1.0, kRosenbrockTolerance);
-  EXPECT_LT(result.cost, 1e-12);
-}
-
-TEST(LevenbergMarquardt, OptimumOutsideBoxEndsOnActiveBound) {
+TEST(LevenbergMarquardt, ActiveBoundIsMetExactly) {
   bool outside_box = false;
   const LeastSquaresResult result =
       solve_bounded_levenberg_marquardt(active_bound_problem(&outside_box));
@@ -144,48 +115,21 @@ TEST(LevenbergMarquardt, OptimumOutsideBoxEndsOnActiveBound) {
 }
 
 TEST(LevenbergMarquardt, InvalidInputThrowsTheIpoptSolversMessages) {
+  // Same validation, same words as the Ipopt solver.
   const DecayData data;
   const auto lm = solve_bounded_levenberg_marquardt;
   const auto ipopt = solve_bounded_least_squares;
   InvalidProblems invalid = invalid_problems(data);
-
-  EXPECT_NE(message_of(lm, invalid.crossed).find("'k_phi'"), std::string::npos)
-      << message_of(lm, invalid.crossed);
-  EXPECT_NE(message_of(lm, invalid.outside).find("'n'"), std::string::npos)
-      << message_of(lm, invalid.outside);
-  EXPECT_NE(message_of(lm, invalid.not_a_number).find("'k_c'"), std::string::npos);
-
-  // Every error is listed, not only the first.
-  const std::string both = message_of(lm, invalid.two_errors);
-  EXPECT_NE(both.find("'k_phi'"), std::string::npos) << both;
-  EXPECT_NE(both.find("'n'"), std::string::npos) << both;
-
-  // Tolerance 0 and a negative typical value for b.
-  const std::string options_message = message_of(lm, decay_problem(data), invalid_options());
-  EXPECT_NE(options_message.find("tolerance"), std::string::npos) << options_message;
-  EXPECT_NE(options_message.find("'b'"), std::string::npos) << options_message;
-
-  // Same validation, same words as the Ipopt solver.
   BoundedLeastSquaresProblem no_function = decay_problem(data);
   no_function.residuals = nullptr;
   for (const BoundedLeastSquaresProblem* problem :
        {&invalid.crossed, &invalid.outside, &invalid.two_errors, &invalid.not_a_number,
         &no_function}) {
     EXPECT_EQ(message_of(lm, *problem), message_of(ipopt, *problem));
+    EXPECT_NE(message_of(lm, *problem), "no exception");
   }
-  EXPECT_EQ(options_message, message_of(ipopt, decay_problem(data), invalid_options()));
-}
-
-TEST(LevenbergMarquardt, InvalidRegionIsAvoided) {
-  // r = e^x - e^1.5, invalid for x > 2. From x = 0 the Gauss–Newton step lands at x ≈ 3.5,
-  // inside the invalid region, so the solver must damp the step to reach x = 1.5.
-  int invalid_calls = 0;
-  const LeastSquaresResult result =
-      solve_bounded_levenberg_marquardt(invalid_region_problem(&invalid_calls));
-  ASSERT_EQ(result.status, LeastSquaresStatus::converged) << result.message;
-  EXPECT_NEAR(result.x[0], 1.5, kRecoveryRelativeTolerance * 1.5);
-  EXPECT_GT(invalid_calls, 0) << "the test no longer reaches the invalid region";
-  EXPECT_TRUE(std::isnan(result.standard_errors[0])) << "m = p: no standard error";
+  EXPECT_EQ(message_of(lm, decay_problem(data), invalid_options()),
+            message_of(ipopt, decay_problem(data), invalid_options()));
 }
 
 TEST(LevenbergMarquardt, NonFiniteResidualsCountAsInvalid) {
@@ -200,44 +144,24 @@ TEST(LevenbergMarquardt, NonFiniteResidualsCountAsInvalid) {
   EXPECT_NEAR(result.x[0], 1.5, kRecoveryRelativeTolerance * 1.5);
 }
 
-TEST(LevenbergMarquardt, UnevaluableInitialPointIsAFailureNotACrash) {
+TEST(LevenbergMarquardt, UnevaluableInitialPointReturnsTheStart) {
   const BoundedLeastSquaresProblem problem = unevaluable_start_problem();
   const LeastSquaresResult result = solve_bounded_levenberg_marquardt(problem);
   EXPECT_EQ(result.status, LeastSquaresStatus::infeasible_or_failed);
-  EXPECT_NE(result.message.find("initial point"), std::string::npos) << result.message;
-  EXPECT_TRUE(result.residuals.empty());
-  EXPECT_TRUE(std::isnan(result.cost));
   EXPECT_EQ(result.x, problem.initial);
 }
 
-TEST(LevenbergMarquardt, ThrowingResidualStopsWithCallbackError) {
+TEST(LevenbergMarquardt, CallbackErrorKeepsTheResultShape) {
+  // A throw after some successful evaluations: parameters and standard errors keep their
+  // sizes, the standard errors undefined.
   const DecayData data;
-  // Throws after some successful evaluations (inside a finite difference or a trial step).
-  BoundedLeastSquaresProblem problem =
+  const BoundedLeastSquaresProblem problem =
       throwing_after(decay_problem(data), 12, "soil model diverged");
   const LeastSquaresResult late = solve_bounded_levenberg_marquardt(problem);
   EXPECT_EQ(late.status, LeastSquaresStatus::callback_error);
-  EXPECT_NE(late.message.find("soil model diverged"), std::string::npos) << late.message;
-  EXPECT_EQ(late.residual_evaluations, 13) << "no call after the throw";
-  EXPECT_TRUE(late.residuals.empty());
-  EXPECT_TRUE(std::isnan(late.cost));
   ASSERT_EQ(late.standard_errors.size(), 3u);
   EXPECT_TRUE(std::isnan(late.standard_errors[0]));
   EXPECT_EQ(late.x.size(), 3u);
-
-  // Throws at the very first call, with a type not derived from std::exception.
-  problem.residuals = [](std::span<const double>, std::span<double>) -> bool { throw 42; };
-  const LeastSquaresResult first = solve_bounded_levenberg_marquardt(problem);
-  EXPECT_EQ(first.status, LeastSquaresStatus::callback_error);
-  EXPECT_FALSE(first.message.empty());
-  EXPECT_EQ(first.residual_evaluations, 1);
-}
-
-TEST(LevenbergMarquardt, SameInputGivesBitIdenticalResult) {
-  const DecayData data;
-  const LeastSquaresResult first = solve_bounded_levenberg_marquardt(decay_problem(data));
-  const LeastSquaresResult second = solve_bounded_levenberg_marquardt(decay_problem(data));
-  expect_bit_identical(first, second);
 }
 
 TEST(LevenbergMarquardt, ConcurrentSolvesOfDifferentProblemsMatchSerialSolves) {
@@ -297,14 +221,12 @@ TEST(LevenbergMarquardt, NestedSolveWorks) {
   EXPECT_EQ(inner_converged, calls);
 }
 
-TEST(LevenbergMarquardt, IterationLimitIsReported) {
+TEST(LevenbergMarquardt, IterationLimitKeepsAnEvaluatedPoint) {
   LeastSquaresOptions options;
   options.max_iterations = 2;
   const LeastSquaresResult result =
       solve_bounded_levenberg_marquardt(rosenbrock_problem(), options);
   EXPECT_EQ(result.status, LeastSquaresStatus::max_iterations) << result.message;
-  EXPECT_EQ(result.iterations, 2);
-  EXPECT_EQ(result.residuals.size(), 2u);
   EXPECT_TRUE(std::isfinite(result.cost));
 
   // No iteration at all: the start, evaluated.
@@ -315,41 +237,13 @@ TEST(LevenbergMarquardt, IterationLimitIsReported) {
   EXPECT_EQ(none.x, rosenbrock_problem().initial);
 }
 
-TEST(LevenbergMarquardt, SolvePrintsNothing) {
-  // Successful, iteration-limited, unevaluable-start and throwing solves.
-  const auto [out, err] = output_of_typical_solves(solve_bounded_levenberg_marquardt);
-  EXPECT_EQ(out, "");
-  EXPECT_EQ(err, "");
-}
-
-TEST(LevenbergMarquardt, LinearFitStandardErrorsMatchAnalyticFormula) {
-  // y = alpha + beta t + e with a fixed, known noise sequence of standard deviation sigma;
-  // residuals weighted by 1/sigma, against the closed-form OLS fit and standard errors.
-  const LinearFitData data;
-  const LeastSquaresResult result = solve_bounded_levenberg_marquardt(data.problem());
-  ASSERT_EQ(result.status, LeastSquaresStatus::converged) << result.message;
-  EXPECT_NEAR(result.x[0], data.alpha_hat,
-              kRecoveryRelativeTolerance * std::abs(data.alpha_hat));
-  EXPECT_NEAR(result.x[1], data.beta_hat, kRecoveryRelativeTolerance * std::abs(data.beta_hat));
-  EXPECT_NEAR(result.cost, 0.5 * data.rss / (LinearFitData::kSigma * LinearFitData::kSigma),
-              kStandardErrorRelativeTolerance * result.cost);
-  ASSERT_EQ(result.standard_errors.size(), 2u);
-  EXPECT_NEAR(result.standard_errors[0], data.se_alpha,
-              kStandardErrorRelativeTolerance * data.se_alpha);
-  EXPECT_NEAR(result.standard_errors[1], data.se_beta,
-              kStandardErrorRelativeTolerance * data.se_beta);
-}
-
-TEST(LevenbergMarquardt, StandardErrorsUndefinedForRankDeficientJacobian) {
+TEST(LevenbergMarquardt, RankDeficientFitConvergesOnTheIdentifiableSum) {
   // Only the sum x1 + x2 is identifiable: JᵀJ is singular (the damping keeps the steps
   // defined, and the gradient has no component along the null direction).
   const LeastSquaresResult result = solve_bounded_levenberg_marquardt(rank_deficient_problem());
   EXPECT_EQ(result.status, LeastSquaresStatus::converged) << result.message;
   // Least squares in s = x1 + x2: (1·1 + 2·1.9) / (1 + 4) = 0.96.
   EXPECT_NEAR(result.x[0] + result.x[1], 0.96, kRecoveryRelativeTolerance);
-  ASSERT_EQ(result.standard_errors.size(), 2u);
-  EXPECT_TRUE(std::isnan(result.standard_errors[0]));
-  EXPECT_TRUE(std::isnan(result.standard_errors[1]));
 }
 
 TEST(LevenbergMarquardt, EachStoppingTestEndsWithinItsTolerance) {
