@@ -88,8 +88,10 @@ TEST(RoverValidation, RigidHighFrictionSlope) {
   EXPECT_GT(metric(o, M::progress_m), 0.9 * 0.05 * 6.0);
 }
 
-// Max slope [deg] of exomars_triple_bogie on `soil` with `locomotion` (see the banner).
-double exomars_max_slope(const std::string& soil, const std::string& locomotion, double duration_s) {
+// Max slope [deg] of exomars_triple_bogie on `soil` with `locomotion` (see the banner), into
+// `max_slope_deg` (a fatal failure when the study or its case fails).
+void exomars_max_slope(const std::string& soil, const std::string& locomotion, double duration_s,
+                       double& max_slope_deg) {
   const Json doc = {{"study", "max_slope"},
                     {"rover", "exomars_triple_bogie"},
                     {"soil", soil},
@@ -103,15 +105,16 @@ double exomars_max_slope(const std::string& soil, const std::string& locomotion,
                     {"tolerance_deg", 0.5}};
   const auto study = parse_study(doc, "table2.json");
   const auto* rover_study = dynamic_cast<const RoverStudy*>(study.get());
-  EXPECT_NE(rover_study, nullptr);
+  ASSERT_NE(rover_study, nullptr);
   const CaseOutcome o = study->run_case(0);
-  EXPECT_EQ(o.status, CaseStatus::ok) << o.message;
-  return o.metrics.at(rover_study->metric_index("max_slope_deg"));
+  ASSERT_EQ(o.status, CaseStatus::ok) << o.message;
+  max_slope_deg = o.metrics.at(rover_study->metric_index("max_slope_deg"));
 }
 
 void table2_trend(const std::string& soil, double paper_drive, double paper_walk) {
-  const double drive = exomars_max_slope(soil, "drive", 10.0);
-  const double walk = exomars_max_slope(soil, "exomars_table1", 45.0);
+  double drive = 0.0, walk = 0.0;
+  ASSERT_NO_FATAL_FAILURE(exomars_max_slope(soil, "drive", 10.0, drive));
+  ASSERT_NO_FATAL_FAILURE(exomars_max_slope(soil, "exomars_table1", 45.0, walk));
   std::cout << "[Table 2, " << soil << "] max slope driving " << drive << " deg (paper "
             << paper_drive << "), wheel walking " << walk << " deg (paper " << paper_walk
             << "), gain " << walk - drive << " deg (paper " << paper_walk - paper_drive << ")\n";

@@ -8,12 +8,10 @@
 //  - DrivesStraight: commanded wheel speed on level soil for 10 s moves the rover forward with
 //    slip in [0, 1).
 //  - RecordsSinkageBeyondAxle: a failure is a status with time and body, not a crash.
-//  - StepTiming: reports rover_step_us and the real-time factor (no assertion on time).
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <iostream>
 #include <map>
@@ -331,28 +329,6 @@ TEST(OdeRover, ReducedSpinClimbsAStepLikeTheFullModel) {
   EXPECT_GT(full_z, 0.07 + 0.01);
   EXPECT_GT(reduced_z, 0.07 + 0.01);
   EXPECT_NEAR(reduced_m, full_m, 0.05 * full_m);
-}
-
-// Reports rover_step_us: median wall time of one step of the 6-wheel ExoMars rover on soft soil
-// at the default step, and the real-time factor. A report, not a timed assertion (DESIGN.md).
-TEST(OdeRover, StepTimingReport) {
-  OdeRover rover(exomars_triple_bogie(), soft_soil(), tm::EffectSet{}, PlaneTerrain{});
-  rover.set_role_velocity(JointRole::drive, 0.05 / 0.1425);
-  ASSERT_TRUE(run_until(rover, 0.5)) << failure_text(rover);
-  std::vector<double> step_us;
-  for (int i = 0; i < 3000; ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
-    ASSERT_EQ(rover.step(), RoverStatus::ok) << failure_text(rover);
-    const auto t1 = std::chrono::steady_clock::now();
-    step_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
-  }
-  std::nth_element(step_us.begin(), step_us.begin() + 1500, step_us.end());
-  const double median_us = step_us[1500];
-  const double realtime_factor = kDefaultTimeStep_s / (median_us * 1e-6);
-  std::cout << "  rover_step_us " << median_us << ", rover_realtime_factor " << realtime_factor
-            << " (dt " << kDefaultTimeStep_s << " s)\n";
-  RecordProperty("rover_step_us", std::to_string(median_us));
-  RecordProperty("rover_realtime_factor", std::to_string(realtime_factor));
 }
 
 }  // namespace

@@ -4,8 +4,8 @@
 //
 // The reference integrates over [theta_r, theta_f] with a uniform composite Simpson rule of
 // kReferenceIntervals intervals; the reference is itself checked against twice the intervals.
-// The node-count sweep prints the worst relative error per Gauss–Legendre node count so that
-// kDefaultNodesPerRegion (constants.hpp) can be justified from the numbers.
+// The node-count sweep prints and asserts the worst relative error per Gauss–Legendre node
+// count, which justifies kDefaultNodesPerRegion (constants.hpp).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -258,14 +258,19 @@ TEST(WheelSoilConvergence, DefaultRuleMatchesSimpsonReference) {
   RecordProperty("default_rule_worst_relative_error", format_error(worst.worst));
 }
 
-// A report, not a per-N assertion: the table is what justifies kDefaultNodesPerRegion.
-TEST(WheelSoilConvergence, NodeCountSweepReport) {
+// The table that justifies kDefaultNodesPerRegion, asserted: the worst error falls with the
+// node count until it reaches the reference's own accuracy (kReferenceSelfConsistencyTolerance,
+// below which the sweep cannot tell errors apart), every count from the default up meets the
+// 0.1 % target with the desired margin, and the smallest count that does is not above the
+// default.
+TEST(WheelSoilConvergence, NodeCountSweepConvergesAndJustifiesTheDefault) {
   const std::vector<SoilCase> cases = soil_cases();
   const std::vector<GridPoint> points = grid(cases);
   std::vector<Integrals> references;
   for (const GridPoint& p : points) references.push_back(reference_at(p, kReferenceIntervals));
 
   int smallest_with_margin = 0;
+  double previous_worst = std::numeric_limits<double>::infinity();
   for (const int nodes : kSweepNodeCounts) {
     const GaussLegendreRule rule(nodes);
     Deviation worst;
@@ -289,10 +294,20 @@ TEST(WheelSoilConvergence, NodeCountSweepReport) {
     if (smallest_with_margin == 0 && worst.worst * kDesiredMargin <= kDefaultRuleRelativeTolerance) {
       smallest_with_margin = nodes;
     }
+    EXPECT_LE(worst.worst, std::max(previous_worst, kReferenceSelfConsistencyTolerance))
+        << "N=" << nodes << ": the error grew with the node count above the reference's accuracy";
+    if (nodes >= kDefaultNodesPerRegion) {
+      EXPECT_LE(worst.worst * kDesiredMargin, kDefaultRuleRelativeTolerance)
+          << "N=" << nodes << " misses 0.1 % with margin " << kDesiredMargin << " at "
+          << worst.where;
+    }
+    previous_worst = worst.worst;
   }
   std::cout << "[convergence] smallest swept N meeting 0.1 % with margin " << kDesiredMargin
             << ": " << (smallest_with_margin > 0 ? std::to_string(smallest_with_margin) : "none")
             << " (default kDefaultNodesPerRegion = " << kDefaultNodesPerRegion << ")\n";
+  EXPECT_GT(smallest_with_margin, 0);
+  EXPECT_LE(smallest_with_margin, kDefaultNodesPerRegion);
 }
 
 }  // namespace
