@@ -6,12 +6,12 @@ target_compile_definitions(app_test PRIVATE ROVERLAB_EXE="$<TARGET_FILE:roverlab
 
 # The Python post-processing example (h5py + matplotlib from Debian) on a real sweep file.
 add_test(NAME PythonExample.PlotSweep
-  COMMAND bash -c "set -e; d=$(mktemp -d); '$<TARGET_FILE:roverlab>' run '${PROJECT_SOURCE_DIR}/studies/examples/single_wheel_grouser_sweep.json' -o \"$d/sweep.h5\" --quiet > /dev/null; /usr/bin/python3 '${PROJECT_SOURCE_DIR}/results_schema/examples/plot_sweep.py' \"$d/sweep.h5\" \"$d/plots\"; test -s \"$d/plots/drawbar_pull_vs_slip.png\"; test -s \"$d/plots/drawbar_pull_vs_grousers.png\"")
+  COMMAND bash -c "set -e; d=$(mktemp -d); trap 'rm -rf \"$d\"' EXIT; '$<TARGET_FILE:roverlab>' run '${PROJECT_SOURCE_DIR}/studies/examples/single_wheel_grouser_sweep.json' -o \"$d/sweep.h5\" --quiet > /dev/null; /usr/bin/python3 '${PROJECT_SOURCE_DIR}/results_schema/examples/plot_sweep.py' \"$d/sweep.h5\" \"$d/plots\"; test -s \"$d/plots/drawbar_pull_vs_slip.png\"; test -s \"$d/plots/drawbar_pull_vs_grousers.png\"")
 
 # The max-slope design-sweep plot (grouser_radius_soil_gait_sweep.json's script) on a small sweep.
 add_test(NAME PythonExample.PlotMaxSlopeSweep
-  COMMAND bash -c "set -e; d=$(mktemp -d); '$<TARGET_FILE:roverlab>' run '${PROJECT_SOURCE_DIR}/tests/data/sweeps/max_slope_small.json' -o \"$d/sweep.h5\" --quiet > /dev/null; /usr/bin/python3 '${PROJECT_SOURCE_DIR}/results_schema/examples/plot_max_slope_sweep.py' \"$d/sweep.h5\" \"$d/plots\"; test -s \"$d/plots/max_slope_vs_grousers.png\"; test -s \"$d/plots/max_slope_vs_radius.png\"")
+  COMMAND bash -c "set -e; d=$(mktemp -d); trap 'rm -rf \"$d\"' EXIT; '$<TARGET_FILE:roverlab>' run '${PROJECT_SOURCE_DIR}/tests/data/sweeps/max_slope_small.json' -o \"$d/sweep.h5\" --quiet > /dev/null; /usr/bin/python3 '${PROJECT_SOURCE_DIR}/results_schema/examples/plot_max_slope_sweep.py' \"$d/sweep.h5\" \"$d/plots\"; test -s \"$d/plots/max_slope_vs_grousers.png\"; test -s \"$d/plots/max_slope_vs_radius.png\"")
 
 # The time-series plot (plot_series.py) on the example study with series on.
 add_test(NAME PythonExample.PlotSeries
-  COMMAND bash -c "set -e; d=$(mktemp -d); '$<TARGET_FILE:roverlab>' run '${PROJECT_SOURCE_DIR}/studies/examples/exoter_slope_climb_series.json' -o \"$d/series.h5\" --quiet > /dev/null; /usr/bin/python3 '${PROJECT_SOURCE_DIR}/results_schema/examples/plot_series.py' \"$d/series.h5\" \"$d/plots\" 1; test -s \"$d/plots/series_case1.png\"")
+  COMMAND bash -c "set -e; d=$(mktemp -d); trap 'rm -rf \"$d\"' EXIT; '$<TARGET_FILE:roverlab>' run '${PROJECT_SOURCE_DIR}/studies/examples/exoter_slope_climb_series.json' -o \"$d/series.h5\" --quiet > /dev/null; /usr/bin/python3 '${PROJECT_SOURCE_DIR}/results_schema/examples/plot_series.py' \"$d/series.h5\" \"$d/plots\" 1; test -s \"$d/plots/series_case1.png\"")

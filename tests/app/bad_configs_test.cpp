@@ -10,6 +10,7 @@
 
 #include "app/run_command.hpp"
 #include "tests/support/expected_files.hpp"
+#include "tests/support/scratch_dir.hpp"
 
 namespace roverlab::app {
 namespace {
@@ -28,8 +29,8 @@ TEST(BadConfigs, EveryFileIsRejectedWithItsExpectedMessages) {
 
 TEST(BadConfigs, RunRejectsBadInputBeforeWritingAnything) {
   const fs::path bad = fs::path(ROVERLAB_SOURCE_DIR) / "tests/data/bad_configs/wrong_type.json";
-  const fs::path out_file = fs::temp_directory_path() / "roverlab_bad_run.h5";
-  fs::remove(out_file);
+  const test::ScratchDir scratch;
+  const fs::path out_file = scratch.path() / "bad_run.h5";
   RunArguments args;
   args.study_file = bad.string();
   args.output_h5 = out_file.string();

@@ -12,6 +12,7 @@
 #include "app/run_command.hpp"
 #include "diagnose/diagnosis.hpp"
 #include "diagnose/setup.hpp"
+#include "tests/support/scratch_dir.hpp"
 
 namespace roverlab::diagnose {
 namespace {
@@ -54,7 +55,8 @@ TEST(DiagnoseCommand, BadMeasuredDataIsExitTwoWithEveryError) {
   app::DiagnoseArguments args;
   args.measured = source("tests/data/measured/bad_several_errors.csv").string();
   args.setup = source("tests/data/diagnose/good_setup.json").string();
-  args.out_dir = (fs::temp_directory_path() / "roverlab_diag_bad").string();
+  const test::ScratchDir scratch;
+  args.out_dir = (scratch.path() / "diagnosis").string();
   std::ostringstream out, err;
   EXPECT_EQ(app::diagnose_command(args, out, err), app::kExitBadInput);
   for (const char* piece : {"unknown column \"colour\"", "line 3, column 1 (slip)",
@@ -76,7 +78,8 @@ TEST(DiagnosisCmu, SmoothWheelGapIsSlipSinkage) {
   const MeasuredData data = cmu_data();
   const DiagnosisSetup setup = read_setup_file(source("diagnose/examples/cmu_smooth/setup.json"), data);
   const Diagnosis d = run_diagnosis(data, setup);
-  const fs::path out = fs::temp_directory_path() / "roverlab_cmu_diagnosis";
+  const test::ScratchDir scratch;
+  const fs::path out = scratch.path() / "cmu_diagnosis";
   write_diagnosis(d, setup, out);
   std::cout << diagnosis_report(d, setup);
   ASSERT_FALSE(d.chosen.empty());

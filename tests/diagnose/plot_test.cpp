@@ -7,7 +7,6 @@
 
 #include <gtest/gtest.h>
 #include <png.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -24,6 +23,7 @@
 #include <vector>
 
 #include "diagnose/plot/font.hpp"
+#include "tests/support/scratch_dir.hpp"
 
 namespace roverlab::plot {
 namespace {
@@ -42,21 +42,10 @@ constexpr std::array<std::uint8_t, 8> kPngSignature = {0x89, 'P', 'N', 'G', '\r'
 // A fresh directory per test, removed afterwards.
 class PlotTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() /
-           ("roverlab_plot_test_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(dir_, ignored);
-  }
-  [[nodiscard]] fs::path file(const std::string& name) const { return dir_ / name; }
+  [[nodiscard]] fs::path file(const std::string& name) const { return scratch_.path() / name; }
 
  private:
-  fs::path dir_;
+  test::ScratchDir scratch_;
 };
 
 std::vector<std::uint8_t> read_bytes(const fs::path& path) {

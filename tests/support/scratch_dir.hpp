@@ -1,11 +1,13 @@
-// Test support: a directory of the running test's own under the system's temporary directory
-// (test name and process id keep parallel runs of the suite apart), removed when it goes out of
-// scope.
+// Test support: a directory of the running test's own under the system's temporary directory,
+// created by mkdtemp (a fresh unique name: parallel runs of the suite and repeated tests never
+// share it), named after the test for whoever finds one left behind, removed when it goes out
+// of scope.
 #pragma once
 
 #include <gtest/gtest.h>
-#include <unistd.h>
+#include <stdlib.h>
 
+#include <cerrno>
 #include <filesystem>
 #include <string>
 #include <system_error>
@@ -16,10 +18,16 @@ class ScratchDir {
  public:
   ScratchDir() {
     const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = std::filesystem::temp_directory_path() /
-            ("roverlab_" + std::string(info->name()) + "_" + std::to_string(getpid()));
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
+    std::string test = info != nullptr ? info->name() : "test";
+    for (char& c : test) {
+      if (c == '/') c = '_';  // parameterised tests are named "Name/0"
+    }
+    std::string name =
+        (std::filesystem::temp_directory_path() / ("roverlab_" + test + "_XXXXXX")).string();
+    if (mkdtemp(name.data()) == nullptr) {
+      throw std::system_error(errno, std::generic_category(), "mkdtemp " + name);
+    }
+    path_ = name;
   }
   ~ScratchDir() {
     std::error_code ignored;

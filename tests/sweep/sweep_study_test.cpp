@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "tests/support/expected_files.hpp"
+#include "tests/support/scratch_dir.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -280,7 +281,8 @@ TEST(SweepStudy, ResultsFileAcceptsTheSweptColumns) {
       table4_with(R"({"grid": [{"pointer": "/slips/*", "values": [0.2]},
                                {"pointer": "/soil", "values": ["mit_dry_sand_tuned"]}]})"),
       "h5.json", kDefaultMaxCases);
-  const fs::path path = fs::temp_directory_path() / "roverlab_sweep_columns_test.h5";
+  const test::ScratchDir scratch;
+  const fs::path path = scratch.path() / "sweep_columns.h5";
   results::ResultsHeader header;
   header.study_type = std::string(study->type());
   header.input_path = "h5.json";
@@ -310,7 +312,6 @@ TEST(SweepStudy, ResultsFileAcceptsTheSweptColumns) {
   EXPECT_EQ(file.header.parameter_columns[0].name, "sweep.slips.*");
   EXPECT_EQ(file.header.label_columns[0].name, "sweep.soil");
   EXPECT_EQ(file.cases[3].labels[0], "mit_dry_sand_tuned");
-  fs::remove(path);
 }
 
 TEST(SweepStudy, SweepMustBeAnObject) {
