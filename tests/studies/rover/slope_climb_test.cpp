@@ -201,9 +201,14 @@ TEST(SlopeClimb, BadInputGivesPointers) {
   EXPECT_TRUE(contains(r, "/soil"));
   EXPECT_TRUE(contains(r, "/duration_s"));
 
+  // Grousers without a height under the grousers effect; on the smooth built-in wheels the
+  // effect is no error (it contributes nothing, and the resolved study notes it).
   Json grousers = exoter_study(10.0);
-  grousers["effects"] = {{"grousers", Json::object()}};  // smooth built-in wheels
+  grousers["effects"] = {{"grousers", Json::object()}};
+  grousers["wheels"] = {{"grousers", {{"count", 18}, {"tread_ratio", 0.1}}}};
   EXPECT_TRUE(contains(pointers(grousers), "/effects/grousers"));
+  grousers.erase("wheels");
+  EXPECT_TRUE(pointers(grousers).empty());
   EXPECT_NO_THROW((void)parse_slope_climb(exoter_study(Json::array({0.0, 45.0})), "ok.json"));
 }
 
