@@ -885,8 +885,9 @@ TEST_F(ResultsFileTest, CountsThatDoNotAddUpToTheSamplesAreRejected) {
   }
 }
 
-// A file of schema version 1, as the version 1 writer (commit 58029e1) wrote it for the
-// built-in default study (tests/data/results/README.md), still reads: no series.
+// A file of schema version 1, as the version 1 writer (commit 58029e1) wrote it for that
+// commit's built-in default study, the Table 4 single wheel (tests/data/results/README.md),
+// still reads: no series.
 TEST_F(ResultsFileTest, Version1FileStillReads) {
   const fs::path path =
       fs::path(ROVERLAB_SOURCE_DIR) / "tests/data/results/v1_default_study.h5";
