@@ -32,7 +32,7 @@ constexpr double kTargetRight = 0.9;
 constexpr double kTargetShrink = 0.5;
 constexpr double kTargetControlNone = 0.9;
 
-// The synthetic test rig: the RCAST single-wheel testbed of the default study (r 0.10 m,
+// The synthetic test rig: the RCAST single-wheel testbed of the Table 4 study (r 0.10 m,
 // b 0.06 m, 18 grousers of 10 mm) on the tuned MIT sand of Table 4, whose rim adhesion limit
 // (mu = 0.35 < tan phi) keeps the grouser effect distinguishable from a stronger soil.
 SingleWheelModel truth_base() {
