@@ -96,6 +96,7 @@ TEST(SweepStudy, ExampleIs24PointsOf7Slips) {
 
   // CSV: swept columns first, headed by their pointers; inner indexes shifted past them.
   const auto csv = sweep.csv_columns();
+  ASSERT_GE(csv.size(), 4u);
   EXPECT_EQ(csv[0].header, "/wheel/radius_m");
   EXPECT_EQ(csv[1].header, "/soil");
   EXPECT_EQ(csv[1].source, studies::CsvColumn::Source::label);
