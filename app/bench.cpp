@@ -124,16 +124,22 @@ double timed_run(const studies::Study& study, int threads) {
       records.push_back(std::move(r));
     });
     auto writer = results::ResultsWriter::create(file, header);
-    for (const auto& r : records) {
-      results::CaseRecord record;
-      record.case_id = r.case_id;
-      record.status = r.status;
-      record.parameters = study.case_parameters(static_cast<std::size_t>(r.case_id));
-      record.labels = study.case_labels(static_cast<std::size_t>(r.case_id));
-      record.metrics = r.metrics;
-      record.resolved_case_json = study.case_resolved(static_cast<std::size_t>(r.case_id)).dump();
-      writer.append(record);
-    }
+    // As `roverlab run` writes its final file: the study's part of the records on the workers.
+    sweep::ordered_parallel_map<results::CaseRecord>(
+        records.size(), threads,
+        [&](std::size_t k) {
+          const results::JournalRecord& r = records[k];
+          results::CaseRecord record;
+          record.case_id = r.case_id;
+          record.status = r.status;
+          record.parameters = study.case_parameters(static_cast<std::size_t>(r.case_id));
+          record.labels = study.case_labels(static_cast<std::size_t>(r.case_id));
+          record.metrics = r.metrics;
+          record.resolved_case_json =
+              study.case_resolved(static_cast<std::size_t>(r.case_id)).dump();
+          return record;
+        },
+        [&](results::CaseRecord& record) { writer.append(record); });
     writer.close({});
   }
   const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
@@ -260,6 +266,7 @@ int bench_command(const BenchOptions& options, std::ostream& out) {
   const double sweep_all_s = median_run(*sweep_study, all_threads);
   const double quasi_1t_s = median_run(*quasi_study, 1);
   const double quasi_all_s = median_run(*quasi_study, all_threads);
+  const double quasi_2t_s = all_threads == 2 ? quasi_all_s : median_run(*quasi_study, 2);
   const TrivialStudy trivial(quasi_study->case_count());
   const double overhead_s = median_run(trivial, 1) / quasi_cases;
   const double case_time_s = sweep_1t_s / cases;
@@ -290,6 +297,8 @@ int bench_command(const BenchOptions& options, std::ostream& out) {
         {"sweep_quasi_static_cases", quasi_study->case_count()},
         {"sweep_quasi_static_cases_per_s_1t", quasi_cases / quasi_1t_s},
         {"sweep_quasi_static_cases_per_s_all", quasi_cases / quasi_all_s},
+        {"sweep_quasi_static_cases_per_s_2t", quasi_cases / quasi_2t_s},
+        {"sweep_quasi_static_scaling", quasi_1t_s / quasi_2t_s},
         {"sweep_overhead_fraction_of_quasi_static_case", overhead_s * quasi_cases / quasi_1t_s},
         {"rover_step_us", rover_step_us},
         {"rover_realtime_factor", rover_realtime},
@@ -322,7 +331,9 @@ int bench_command(const BenchOptions& options, std::ostream& out) {
       << 100.0 * overhead_s / case_time_s << " % of a standard case, "
       << 100.0 * overhead_s * quasi_cases / quasi_1t_s << " % of a quasi-static case\n";
   out << std::setprecision(0) << "  quasi-static sweep      " << std::setw(10) << quasi_cases / quasi_1t_s
-      << "   cases/s on 1 thread, " << quasi_cases / quasi_all_s << " on " << all_threads << "\n";
+      << "   cases/s on 1 thread, " << quasi_cases / quasi_2t_s << " on 2 (scaling "
+      << std::setprecision(2) << quasi_1t_s / quasi_2t_s << std::setprecision(0) << "x), "
+      << quasi_cases / quasi_all_s << " on " << all_threads << "\n";
   out << std::setprecision(1) << "  rover_step_us           " << std::setw(10) << rover_step_us
       << "   (exomars_triple_bogie, 6 wheels on soft soil, dt "
       << rover::kDefaultTimeStep_s * 1e3 << " ms, idle joints braked"

@@ -153,7 +153,7 @@ int run_command(const RunArguments& args, std::ostream& out, std::ostream& err) 
     sweep::RunOptions shard_options;
     shard_options.shard_index = args.shard_index;
     shard_options.shard_count = args.shard_count;
-    const auto share = static_cast<long long>(sweep::shard_cases(study.case_count(), shard_options).size());
+    const auto share = static_cast<long long>(sweep::shard_case_count(study.case_count(), shard_options));
     if (share > args.max_cases) {
       err << "roverlab: this run would take " << share << " cases, more than --max-cases "
           << args.max_cases << "; raise --max-cases or split the sweep with --shard\n";
@@ -218,7 +218,7 @@ int run_command(const RunArguments& args, std::ostream& out, std::ostream& err) 
   run_options.threads = args.threads;
   run_options.shard_index = args.shard_index;
   run_options.shard_count = args.shard_count;
-  const std::size_t total = sweep::shard_cases(study.case_count(), run_options).size();
+  const std::size_t total = sweep::shard_case_count(study.case_count(), run_options);
   for (const auto& r : records) run_options.done_ids.push_back(static_cast<std::size_t>(r.case_id));
   const std::size_t previously_done = records.size();
 
@@ -234,20 +234,31 @@ int run_command(const RunArguments& args, std::ostream& out, std::ostream& err) 
       std::optional<results::JournalSeriesReader> series_reader;
       if (!header.series_columns.empty()) series_reader.emplace(journal_path);
       auto writer = results::ResultsWriter::create(temporary, header);
-      for (const auto& r : sorted) {
-        const auto id = static_cast<std::size_t>(r.case_id);
-        results::CaseRecord record;
-        record.case_id = r.case_id;
-        record.status = r.status;
-        record.message = r.message;
-        record.parameters = study.case_parameters(id);
-        record.labels = study.case_labels(id);
-        record.metrics = r.metrics;
-        record.resolved_case_json = study.case_resolved(id).dump();
-        record.wall_time_s = r.wall_time_s;
-        if (r.series_samples > 0) record.series = series_reader->read(r.line_offset, r.case_id);
-        writer.append(record);
-      }
+      // The study's part of each record (~10 us of JSON per case) on the worker threads, the
+      // series and the HDF5 writes on this one, in case order; at a checkpoint the workers are
+      // running cases, so it is all done here.
+      std::size_t written = 0;
+      sweep::ordered_parallel_map<results::CaseRecord>(
+          sorted.size(), final ? provenance.threads : 0,
+          [&](std::size_t k) {
+            const auto& r = sorted[k];
+            const auto id = static_cast<std::size_t>(r.case_id);
+            results::CaseRecord record;
+            record.case_id = r.case_id;
+            record.status = r.status;
+            record.message = r.message;
+            record.parameters = study.case_parameters(id);
+            record.labels = study.case_labels(id);
+            record.metrics = r.metrics;
+            record.resolved_case_json = study.case_resolved(id).dump();
+            record.wall_time_s = r.wall_time_s;
+            return record;
+          },
+          [&](results::CaseRecord& record) {
+            const auto& r = sorted[written++];
+            if (r.series_samples > 0) record.series = series_reader->read(r.line_offset, r.case_id);
+            writer.append(record);
+          });
       results::Provenance p = provenance;
       p.finished_utc = final ? utc_now() : "";
       p.total_wall_time_s =

@@ -1,5 +1,6 @@
 # studies: the study types. Each turns a validated spec into cases and runs one case purely.
 add_library(roverlab_studies
+  case_deadline.cpp
   model_fields.cpp
   study.cpp
   single_wheel/single_wheel.cpp

@@ -1,17 +1,30 @@
-// Runs the cases of a study on oneTBB, one case per task, and hands each finished case to a
-// single consumer in case-id order (the HDF5 writer: Debian's HDF5 is not thread-safe, so
-// exactly one thread writes; DESIGN.md). A case's result depends only on the case: the
-// scheduler adds no shared state, so results do not depend on the thread count or order.
+// Runs the cases of a study on oneTBB and hands each finished case to a single consumer in
+// case-id order (the HDF5 writer: Debian's HDF5 is not thread-safe, so exactly one thread
+// writes; docs/architecture.md). A case's result depends only on the case: the scheduler adds
+// no shared state, so results do not depend on the thread count or order.
+//
+// Scheduling: `threads` worker loops claim the cases in order from one atomic counter and put
+// each result into a ring of window slots (kWindowCasesPerThread per thread); a worker waits
+// while its case is a full window ahead of the consumer. So a run holds at most a window of
+// results, whatever its case count, and nothing per case is stored or spawned up front (a
+// shard's case list is arithmetic: shard_case_id). Handing over costs two atomic operations per
+// case; a thread sleeps on a condition variable only when it has nothing to do, and is woken
+// only when the other side is asleep.
 #pragma once
 
-#include <cstddef>
 #include <atomic>
+#include <cstddef>
 #include <functional>
 #include <vector>
 
 #include "studies/study.hpp"
 
 namespace roverlab::sweep {
+
+/// Results held per worker thread at most [-]: the consumer may lag this many cases per worker
+/// behind the fastest (a long case at the head of the window stalls the workers only when
+/// they are this far ahead); each slot holds one case's outcome (~200 bytes without series).
+inline constexpr std::size_t kWindowCasesPerThread = 256;
 
 struct RunOptions {
   /// Worker threads (>= 1); 0 = all cores.
@@ -27,7 +40,29 @@ struct RunOptions {
   const std::atomic<bool>* stop = nullptr;
 };
 
-/// The case ids a run with `options` covers, ascending (shard minus done_ids).
+/// The cases a run with `options` covers (the shard minus done_ids), in ascending id order, as
+/// an index: count() of them, the k-th being id(k). O(1) memory beyond the done ids of the
+/// shard; id(k) is O(log done).
+class ShardCases {
+ public:
+  ShardCases(std::size_t case_count, const RunOptions& options);
+  [[nodiscard]] std::size_t count() const { return count_; }
+  /// The k-th case id (0 <= k < count()).
+  [[nodiscard]] std::size_t id(std::size_t k) const;
+
+ private:
+  std::size_t first_ = 0;   // shard_index - 1
+  std::size_t stride_ = 1;  // shard_count
+  std::size_t count_ = 0;
+  /// Positions (id = first_ + position * stride_) of the done ids in the shard, ascending.
+  std::vector<std::size_t> done_positions_;
+};
+
+/// Number of cases a run with `options` covers (shard minus done_ids), without listing them.
+[[nodiscard]] std::size_t shard_case_count(std::size_t case_count, const RunOptions& options);
+
+/// The case ids a run with `options` covers, ascending (shard minus done_ids). Lists them all
+/// (8 bytes per case): for tests and small studies; runs use ShardCases.
 [[nodiscard]] std::vector<std::size_t> shard_cases(std::size_t case_count, const RunOptions& options);
 
 /// One finished case as the consumer sees it.
@@ -37,7 +72,7 @@ struct FinishedCase {
   double wall_time_s = 0.0;  // provenance only
 };
 
-/// Runs the cases of shard_cases(study.case_count(), options) and calls `consume` on the
+/// Runs the cases of ShardCases(study.case_count(), options) and calls `consume` on the
 /// calling thread, in id order, as soon as each prefix of those cases is complete. After a
 /// stop, the cases that did finish are still consumed (in id order). Returns the number of
 /// cases skipped because of a stop. `consume` may throw (e.g. an I/O error):
@@ -46,7 +81,23 @@ struct FinishedCase {
 std::size_t run_cases(const studies::Study& study, const RunOptions& options,
                       const std::function<void(const FinishedCase&)>& consume);
 
+/// Calls make(k) for k = 0..count-1 on `threads` oneTBB worker threads and consume(result) on
+/// the calling thread in k order, overlapping the two: for the writer's work per finished case
+/// (case_parameters, case_labels, case_resolved().dump(): ~10 us of JSON for a single-wheel
+/// case), which would otherwise be serial after the run. threads == 0: everything on the
+/// calling thread (for a checkpoint inside run_cases, whose workers are busy). `make` must be
+/// thread-safe. At most kMapBlock x (2 x threads + 1) results are held at once. An exception
+/// from make or consume stops the map and is rethrown on the calling thread.
+template <class T>
+void ordered_parallel_map(std::size_t count, int threads, const std::function<T(std::size_t)>& make,
+                          const std::function<void(T&)>& consume);
+/// Items per task of ordered_parallel_map [-]: a block of 64 single-wheel records is ~0.7 ms of
+/// work, far above the ~1 us of task overhead.
+inline constexpr std::size_t kMapBlock = 64;
+
 /// Worker threads `options` resolves to on this machine.
 [[nodiscard]] int resolved_thread_count(const RunOptions& options);
 
 }  // namespace roverlab::sweep
+
+#include "sweep/ordered_parallel_map.ipp"

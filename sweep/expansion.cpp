@@ -405,7 +405,7 @@ Json axis_json(const SweepAxis& axis) {
   return {{"pointer", axis.pointer}, {"values", axis.values}};
 }
 
-// Unit of a swept number from its key (DESIGN.md: dimensional keys carry their unit).
+// Unit of a swept number from its key (docs/architecture.md: dimensional keys carry their unit).
 std::string unit_of_key(const std::string& key) {
   static constexpr std::array<std::pair<std::string_view, std::string_view>, 14> kSuffixes = {{
       {"_kg_m3", "kg/m^3"}, {"_N_m3", "N/m^3"}, {"_Ns_m", "N s/m"}, {"_m_s", "m/s"},
@@ -646,7 +646,14 @@ SweepExpansion::SweepExpansion(SweepSpec spec) : spec_(std::move(spec)) {
     samples_ = latin_hypercube(random.count, random.axes.size(), random.seed);
     for (std::size_t i = 0; i < samples_.size(); ++i) {
       const RandomAxis& axis = random.axes[i % random.axes.size()];
-      samples_[i] = std::min(axis.max, axis.min + (axis.max - axis.min) * samples_[i]);
+      const double u = samples_[i];
+      const double width = axis.max - axis.min;
+      // min + u (max - min); where max - min overflows (e.g. -1e308 to 1e308) the same point
+      // as the weighted mean (1 - u) min + u max, whose terms cannot overflow. Rounding must
+      // not leave [min, max].
+      const double value = std::isfinite(width) ? axis.min + width * u
+                                                : (1.0 - u) * axis.min + u * axis.max;
+      samples_[i] = std::clamp(value, axis.min, axis.max);
     }
   }
 }
@@ -672,6 +679,45 @@ SweepExpansion::Digits SweepExpansion::digits(std::size_t j) const {
     rest /= length;
   }
   return d;
+}
+
+std::vector<std::size_t> SweepExpansion::axis_value_points(std::size_t max_samples) const {
+  // Mixed radix (docs: grid axes, then zip groups, then the sample index, fastest last): the
+  // stride of a digit is the product of the radices after it.
+  std::vector<std::size_t> points{0};
+  std::size_t stride = 1;
+  if (spec_.random) {
+    const auto count = static_cast<std::size_t>(spec_.random->count);
+    const std::size_t dims = spec_.random->axes.size();
+    if (count <= max_samples) {
+      for (std::size_t s = 1; s < count; ++s) points.push_back(s);
+    } else {
+      for (std::size_t k = 0; k < dims; ++k) {
+        std::size_t lowest = 0;
+        std::size_t highest = 0;
+        for (std::size_t s = 1; s < count; ++s) {
+          if (samples_[s * dims + k] < samples_[lowest * dims + k]) lowest = s;
+          if (samples_[s * dims + k] > samples_[highest * dims + k]) highest = s;
+        }
+        points.push_back(lowest);
+        points.push_back(highest);
+      }
+    }
+    stride = count;
+  }
+  for (std::size_t g = spec_.zip.size(); g-- > 0;) {
+    const std::size_t length = spec_.zip[g].front().values.size();
+    for (std::size_t v = 1; v < length; ++v) points.push_back(v * stride);
+    stride *= length;
+  }
+  for (std::size_t a = spec_.grid.size(); a-- > 0;) {
+    const std::size_t length = spec_.grid[a].values.size();
+    for (std::size_t v = 1; v < length; ++v) points.push_back(v * stride);
+    stride *= length;
+  }
+  std::sort(points.begin(), points.end());
+  points.erase(std::unique(points.begin(), points.end()), points.end());
+  return points;
 }
 
 std::vector<Json> SweepExpansion::values(std::size_t j) const {

@@ -1,4 +1,4 @@
-// Sweep files (issue 4): a study file plus a "sweep" member that turns one study into many.
+// Sweep files: a study file plus a "sweep" member that turns one study into many.
 //
 //   "sweep": {
 //     "grid":   [axis, ...],            every combination of the axes' values (product)
@@ -127,6 +127,12 @@ class SweepExpansion {
   /// "/wheel/radius_m = 0.1, /soil = \"cloddy\"" (values truncated like error messages).
   [[nodiscard]] std::string describe(std::size_t j) const;
   [[nodiscard]] const SweepSpec& spec() const { return spec_; }
+  /// The points that put every axis value in the sweep at least once, each with the other
+  /// axes at their first value: point 0; for each grid axis and each zip group, the points of
+  /// its other values; for the random samples, every sample when there are at most
+  /// `max_samples`, else the samples that hold the smallest and the largest value of each
+  /// random axis. Ascending, without repeats; 1 + the sum of (axis length - 1) points or fewer.
+  [[nodiscard]] std::vector<std::size_t> axis_value_points(std::size_t max_samples) const;
   /// Heap bytes held for the random samples (the only per-point storage).
   [[nodiscard]] std::size_t sample_bytes() const { return samples_.capacity() * sizeof(double); }
 

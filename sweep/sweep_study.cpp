@@ -88,14 +88,17 @@ class PointErrors {
   [[nodiscard]] bool empty() const { return groups_.empty(); }
 
   /// The errors, pointers extended with the point: "/wheel/radius_m (sweep point 7: ...)".
-  void report(const SweepExpansion& expansion, std::vector<InputError>& out) const {
-    const std::size_t total = expansion.size();
+  /// `checked` points were validated: all of them, or (every_point false) the axis-value points.
+  void report(const SweepExpansion& expansion, std::size_t checked, bool every_point,
+              std::vector<InputError>& out) const {
     for (std::size_t g = 0; g < std::min(groups_.size(), kMaxListedPointErrors); ++g) {
       const Group& group = groups_[g];
       InputError error = group.error;
       std::string where;
-      if (group.points == total && total > 1) {
-        where = "every one of the " + std::to_string(total) + " sweep points";
+      if (group.points == checked && checked > 1) {
+        where = every_point ? "every one of the " + std::to_string(checked) + " sweep points"
+                            : "every one of the " + std::to_string(checked) +
+                                  " sweep points checked (each axis value once)";
       } else {
         where = "sweep point " + std::to_string(group.first_point) + ": " +
                 expansion.describe(group.first_point);
@@ -140,12 +143,19 @@ SweepStudy::SweepStudy(SweepExpansion expansion, std::string file, long long max
     sink.throw_if_any();
   }
 
-  // Parse every point: case counts into the offset table, errors collected.
-  offsets_.assign(points + 1, 0);
+  // The points validated: every one when feasible, else every axis value once (banner).
+  const bool every_point = points <= kValidateEveryPointUpTo;
+  std::vector<std::size_t> checked;
+  if (!every_point) checked = expansion_.axis_value_points(kValidateEveryPointUpTo);
+  const std::size_t checked_count = every_point ? points : checked.size();
+
+  // Parse them: case counts, errors collected.
+  std::vector<std::uint64_t> counts(checked_count, 0);
   PointErrors errors;
   const studies::Study* reference = nullptr;
   std::unique_ptr<studies::Study> reference_owner;
-  for (std::size_t j = 0; j < points; ++j) {
+  for (std::size_t c = 0; c < checked_count; ++c) {
+    const std::size_t j = every_point ? c : checked[c];
     std::size_t cases = 0;
     try {
       std::unique_ptr<studies::Study> study = studies::parse_study(expansion_.document(j), file_);
@@ -176,17 +186,50 @@ SweepStudy::SweepStudy(SweepExpansion expansion, std::string file, long long max
     } catch (const std::exception& error) {
       errors.add({file_, "", "a study that can be parsed", error.what()}, j);
     }
-    offsets_[j + 1] = offsets_[j] + cases;
+    counts[c] = cases;
   }
 
   std::vector<InputError> all;
-  errors.report(expansion_, all);
-  const std::uint64_t total = offsets_.back();
-  if (max_cases >= 0 && total > static_cast<unsigned long long>(max_cases)) {
+  errors.report(expansion_, checked_count, every_point, all);
+  // Case offsets: arithmetic when every point has the same number of cases, else a prefix sum
+  // (only for a sweep whose every point was parsed).
+  std::uint64_t total = 0;
+  bool overflow = false;
+  const bool uniform = std::all_of(counts.begin(), counts.end(),
+                                   [&](std::uint64_t n) { return n == counts.front(); });
+  if (errors.empty() && uniform) {
+    cases_per_point_ = counts.front();
+    overflow = cases_per_point_ != 0 &&
+               points > std::numeric_limits<std::uint64_t>::max() / cases_per_point_;
+    total = static_cast<std::uint64_t>(points) * cases_per_point_;
+  } else if (errors.empty() && every_point) {
+    offsets_.assign(points + 1, 0);
+    for (std::size_t j = 0; j < points; ++j) offsets_[j + 1] = offsets_[j] + counts[j];
+    total = offsets_.back();
+  } else if (errors.empty()) {
+    const auto other = static_cast<std::size_t>(
+        std::find_if(counts.begin(), counts.end(),
+                     [&](std::uint64_t n) { return n != counts.front(); }) -
+        counts.begin());
+    all.push_back({file_, "/sweep",
+                   "the same number of cases at every sweep point (a sweep of more than " +
+                       std::to_string(kValidateEveryPointUpTo) +
+                       " points is validated axis value by axis value, which needs it; point 0 "
+                       "has " + std::to_string(counts.front()) + ")",
+                   "sweep point " + std::to_string(checked[other]) + " (" +
+                       expansion_.describe(checked[other]) + ") with " +
+                       std::to_string(counts[other]) + " cases"});
+  }
+  if (overflow || total > std::numeric_limits<std::size_t>::max()) {
+    all.push_back({file_, "/sweep", max_cases >= 0 ? max_cases_expected(max_cases)
+                                                    : "a case count that fits in 64 bits",
+                   "more than 18446744073709551615 cases"});
+  } else if (errors.empty() && max_cases >= 0 && total > static_cast<unsigned long long>(max_cases)) {
     all.push_back({file_, "/sweep", max_cases_expected(max_cases),
                    std::to_string(total) + " cases (" + std::to_string(points) + " sweep points)"});
   }
   if (!all.empty()) throw InputErrors(std::move(all));
+  case_count_ = static_cast<std::size_t>(total);
   first_ = std::move(reference_owner);
 
   // Columns: the swept ones first (numbers as parameters, the rest as labels).
@@ -206,7 +249,7 @@ SweepStudy::SweepStudy(SweepExpansion expansion, std::string file, long long max
 
 std::string_view SweepStudy::type() const { return first_->type(); }
 
-std::size_t SweepStudy::case_count() const { return static_cast<std::size_t>(offsets_.back()); }
+std::size_t SweepStudy::case_count() const { return case_count_; }
 
 const std::vector<ColumnInfo>& SweepStudy::parameter_columns() const { return parameter_columns_; }
 const std::vector<ColumnInfo>& SweepStudy::label_columns() const { return label_columns_; }
@@ -236,28 +279,54 @@ std::vector<CsvColumn> SweepStudy::csv_columns() const {
 
 std::size_t SweepStudy::point_of_case(std::size_t i) const {
   if (i >= case_count()) throw std::out_of_range("sweep: case index out of range");
+  if (offsets_.empty()) return i / static_cast<std::size_t>(cases_per_point_);
   const auto it = std::upper_bound(offsets_.begin(), offsets_.end(), std::uint64_t{i});
   return static_cast<std::size_t>(it - offsets_.begin()) - 1;
 }
 
-SweepStudy::Located SweepStudy::locate(std::size_t i) const {
-  const std::size_t point = point_of_case(i);
-  return {point, i - static_cast<std::size_t>(offsets_[point])};
+std::size_t SweepStudy::first_case_of_point(std::size_t j) const {
+  if (offsets_.empty()) return j * static_cast<std::size_t>(cases_per_point_);
+  return static_cast<std::size_t>(offsets_[j]);
 }
 
-std::shared_ptr<const studies::Study> SweepStudy::inner(std::size_t point) const {
+SweepStudy::Located SweepStudy::locate(std::size_t i) const {
+  const std::size_t point = point_of_case(i);
+  return {point, i - first_case_of_point(point)};
+}
+
+SweepStudy::Inner SweepStudy::inner(std::size_t point) const {
   CacheSlot& slot = cache_[point % kInnerCacheSlots];
   {
     const std::lock_guard lock(slot.mutex);
-    if (slot.study && slot.point == point) return slot.study;
+    if (slot.filled && slot.point == point) return slot.inner;
   }
-  // Parse outside the lock; two threads may parse the same point, with equal results.
-  std::shared_ptr<const studies::Study> study =
-      studies::parse_study(expansion_.document(point), file_);
+  // Parse outside the lock; two threads may parse the same point, with equal results. A
+  // point that does not parse (possible only where not every point was validated) is kept
+  // with its errors.
+  Inner parsed;
+  try {
+    parsed.study = studies::parse_study(expansion_.document(point), file_);
+    if (offsets_.empty() && parsed.study->case_count() != cases_per_point_) {
+      parsed.error = "sweep point " + std::to_string(point) + " has " +
+                     std::to_string(parsed.study->case_count()) + " cases, the sweep " +
+                     std::to_string(cases_per_point_) + " per point (point 0's)";
+      parsed.study.reset();
+    }
+  } catch (const InputErrors& errors) {
+    for (const InputError& e : errors.errors()) {
+      parsed.error += (parsed.error.empty() ? "" : "; ") + e.format();
+    }
+  } catch (const std::exception& error) {
+    parsed.error = error.what();
+  }
+  if (!parsed.study && parsed.error.empty()) parsed.error = "sweep point does not parse";
+  if (!parsed.study) parsed.error = "invalid sweep point " + std::to_string(point) + " (" +
+                                    expansion_.describe(point) + "): " + parsed.error;
   const std::lock_guard lock(slot.mutex);
   slot.point = point;
-  slot.study = study;
-  return study;
+  slot.inner = parsed;
+  slot.filled = true;
+  return parsed;
 }
 
 input::Json SweepStudy::resolved() const {
@@ -277,7 +346,12 @@ input::Json SweepStudy::resolved() const {
 std::vector<double> SweepStudy::case_parameters(std::size_t i) const {
   const Located at = locate(i);
   std::vector<double> out = expansion_.parameters(at.point);
-  const std::vector<double> rest = inner(at.point)->case_parameters(at.local);
+  const Inner in = inner(at.point);
+  if (!in.study) {  // an invalid point (failed_bad_spec): its own columns NaN
+    out.resize(parameter_columns_.size(), std::numeric_limits<double>::quiet_NaN());
+    return out;
+  }
+  const std::vector<double> rest = in.study->case_parameters(at.local);
   out.insert(out.end(), rest.begin(), rest.end());
   return out;
 }
@@ -285,14 +359,21 @@ std::vector<double> SweepStudy::case_parameters(std::size_t i) const {
 std::vector<std::string> SweepStudy::case_labels(std::size_t i) const {
   const Located at = locate(i);
   std::vector<std::string> out = expansion_.labels(at.point);
-  const std::vector<std::string> rest = inner(at.point)->case_labels(at.local);
+  const Inner in = inner(at.point);
+  if (!in.study) {
+    out.resize(label_columns_.size());
+    return out;
+  }
+  const std::vector<std::string> rest = in.study->case_labels(at.local);
   out.insert(out.end(), rest.begin(), rest.end());
   return out;
 }
 
 input::Json SweepStudy::case_resolved(std::size_t i) const {
   const Located at = locate(i);
-  input::Json out = inner(at.point)->case_resolved(at.local);
+  const Inner in = inner(at.point);
+  input::Json out = in.study ? in.study->case_resolved(at.local)
+                             : input::Json{{"invalid_sweep_point", in.error}};
   input::Json values = input::Json::object();
   const std::vector<input::Json> swept = expansion_.values(at.point);
   for (std::size_t c = 0; c < swept.size(); ++c) {
@@ -305,8 +386,25 @@ input::Json SweepStudy::case_resolved(std::size_t i) const {
 studies::CaseOutcome SweepStudy::run_case(std::size_t i) const {
   try {
     const Located at = locate(i);
-    studies::CaseOutcome outcome = inner(at.point)->run_case(at.local);
+    const Inner in = inner(at.point);
+    if (!in.study) {
+      studies::CaseOutcome outcome;
+      outcome.status = studies::CaseStatus::failed_bad_spec;
+      outcome.message = in.error;
+      outcome.metrics.assign(metric_columns().size(), std::numeric_limits<double>::quiet_NaN());
+      return outcome;
+    }
+    studies::CaseOutcome outcome = in.study->run_case(at.local);
     studies::CaseSeries& series = outcome.series;
+    if (series.channels.size() > series_columns_.size()) {
+      // Only where not every point was validated: more channels than any validated point.
+      outcome = {};
+      outcome.status = studies::CaseStatus::failed_bad_spec;
+      outcome.message = "sweep point " + std::to_string(at.point) +
+                        " records more series channels than the validated points";
+      outcome.metrics.assign(metric_columns().size(), std::numeric_limits<double>::quiet_NaN());
+      return outcome;
+    }
     if (!series.empty() && series.channels.size() < series_columns_.size()) {
       // This point's study has fewer channels (e.g. fewer wheels): NaN where it has none.
       series.channels.resize(series_columns_.size(),

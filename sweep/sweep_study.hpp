@@ -1,11 +1,27 @@
-// A sweep as one Study: the cases of every sweep point, one after the other (issue 4).
+// A sweep as one Study: the cases of every sweep point, one after the other.
 //
 // Sweep point j (expansion.hpp) is parsed with studies::parse_study into an inner study of the
-// base type; the sweep's cases are the concatenation over points of the inner studies' cases
-// (case i belongs to the point j with offset[j] <= i < offset[j+1]). Every point is validated
-// at construction, collecting every error; an error of a point names it:
+// base type; the sweep's cases are the concatenation over points of the inner studies' cases.
+// Nothing per point is built up front: case i -> (point, case within the point) is arithmetic
+// when every point has the same number of cases n (point i / n; the common case, and the only
+// one allowed beyond kValidateEveryPointUpTo points), else a prefix-sum table of the points'
+// case counts (8 bytes per point, for at most kValidateEveryPointUpTo points).
+//
+// Validation, at construction, collecting every error; an error of a point names it:
 //   FILE: /wheel/radius_m (sweep point 7: /wheel/radius_m = -1, /soil = "cloddy"): expected ...
 // (the same error at several points is reported once, with the number of other points).
+//  - Up to kValidateEveryPointUpTo points: every point is parsed and checked.
+//  - Beyond: every axis value is checked once, at the point that has it and the first value
+//    of every other axis (SweepExpansion::axis_value_points: 1 + the sum of (axis length - 1)
+//    points; random samples: all of them up to the same limit, else those holding each random
+//    axis's smallest and largest value). The axes set independent keys of the study, so a
+//    value that is invalid anywhere is invalid there; what this cannot catch is a combination
+//    of values that is invalid only together (a cross-check between two swept keys): such a
+//    point is found when its case runs, and recorded as failed_bad_spec with the parse errors
+//    (never run, never an exception); a point whose case count differs from point 0's is
+//    failed_bad_spec likewise. These points must have point 0's case count, else the sweep is
+//    refused at "/sweep". A 10^9-case sweep of three 1000-value axes is checked with 2998
+//    parses (~25 ms) and no per-point memory.
 //
 // Time series: the points may differ in their series channels only by length, each point's
 // list a prefix of the longest (a rover sweep over designs with different wheel counts: the
@@ -15,15 +31,15 @@
 // records none (count 0). Lists that are not prefixes of each other are an error at "/sweep".
 //
 // Memory: inner studies are not kept per point. The sweep stores its spec (base document and
-// axis values, once), the Latin-hypercube samples (8 bytes per random axis per sample) and
-// the prefix-sum offset table (8 bytes per point); an inner study is re-parsed from its
-// point's document when a case of that point is asked for (about 8 us for a single-wheel
+// axis values, once), the Latin-hypercube samples (8 bytes per random axis per sample) and,
+// only for points of unequal case counts, the offset table; an inner study is re-parsed from
+// its point's document when a case of that point is asked for (about 8 us for a single-wheel
 // point). A small direct-mapped cache (kInnerCacheSlots slots, slot = point mod slots, one
 // mutex per slot) keeps recently parsed inner studies so that the cases of one point, and the
 // writer's case_parameters / case_labels / case_resolved calls, do not re-parse; it never
-// changes a result (a parse is a pure function of the point). So a sweep costs 8 bytes per
-// point plus 8 per random value, plus at most kInnerCacheSlots parsed studies; memory_bytes()
-// reports the per-point part and a test measures it for 100 000 points.
+// changes a result (a parse is a pure function of the point). So a sweep costs the random
+// samples plus at most kInnerCacheSlots parsed studies (and 8 bytes per point for unequal case
+// counts); memory_bytes() reports the per-point part and tests measure it.
 #pragma once
 
 #include <cstddef>
@@ -40,15 +56,20 @@ namespace roverlab::sweep {
 
 /// No limit on the number of cases (for SweepStudy and parse_study_or_sweep).
 inline constexpr long long kNoCaseLimit = -1;
+/// Points up to which a SweepStudy validates every point [-]: 10^5 parses take ~1 s (the
+/// default --max-cases); beyond, each axis value is validated once (banner).
+inline constexpr std::size_t kValidateEveryPointUpTo = 100000;
 /// Slots of a SweepStudy's cache of parsed inner studies [-]: more than the points in flight
 /// at once (workers plus the writer's lag), few enough to stay small (a single-wheel study is about 2 KB).
 inline constexpr std::size_t kInnerCacheSlots = 256;
 
 class SweepStudy final : public studies::Study {
  public:
-  /// Parses and validates every point; throws input::InputErrors listing every error: invalid
-  /// points, points whose study type or columns differ from the first valid point's, and, if
-  /// max_cases >= 0, more than max_cases cases in total (at "/sweep").
+  /// Parses and validates the points (banner: every point, or every axis value); throws
+  /// input::InputErrors listing every error: invalid points, points whose study type or
+  /// columns differ from the first valid point's, unequal case counts beyond
+  /// kValidateEveryPointUpTo points, and, if max_cases >= 0, more than max_cases cases in
+  /// total (at "/sweep").
   SweepStudy(SweepExpansion expansion, std::string file, long long max_cases = kNoCaseLimit);
   SweepStudy(const SweepStudy&) = delete;
   SweepStudy& operator=(const SweepStudy&) = delete;
@@ -76,21 +97,21 @@ class SweepStudy final : public studies::Study {
   [[nodiscard]] std::vector<std::string> case_labels(std::size_t i) const override;
   /// The inner case resolved, plus "sweep_point": {"index": j, "values": {pointer: value}}.
   [[nodiscard]] input::Json case_resolved(std::size_t i) const override;
-  /// Runs case i of its point's inner study (never throws; re-parsing cannot fail after the
-  /// validation at construction, and would be a failed_internal outcome if it did). A series
-  /// with fewer channels than series_columns() is padded with NaN channels.
+  /// Runs case i of its point's inner study (never throws). A point that does not parse or has
+  /// another case count than point 0 (possible only beyond kValidateEveryPointUpTo points,
+  /// banner) is failed_bad_spec with the reason; case_parameters / case_labels then give its
+  /// swept values and NaN / "" for the inner columns. A series with fewer channels than
+  /// series_columns() is padded with NaN channels.
   [[nodiscard]] studies::CaseOutcome run_case(std::size_t i) const override;
 
   [[nodiscard]] std::size_t point_count() const { return expansion_.size(); }
   /// The sweep point case i belongs to.
   [[nodiscard]] std::size_t point_of_case(std::size_t i) const;
   /// First case of point j (j <= point_count(); j == point_count() gives case_count()).
-  [[nodiscard]] std::size_t first_case_of_point(std::size_t j) const {
-    return static_cast<std::size_t>(offsets_[j]);
-  }
+  [[nodiscard]] std::size_t first_case_of_point(std::size_t j) const;
   [[nodiscard]] const SweepExpansion& expansion() const { return expansion_; }
-  /// Heap bytes held per sweep, excluding the spec's JSON (stored once): the offset table and
-  /// the random samples.
+  /// Heap bytes held per sweep, excluding the spec's JSON (stored once): the offset table
+  /// (empty when every point has the same case count) and the random samples.
   [[nodiscard]] std::size_t memory_bytes() const;
 
  private:
@@ -99,18 +120,28 @@ class SweepStudy final : public studies::Study {
     std::size_t local;
   };
   [[nodiscard]] Located locate(std::size_t i) const;
+  /// A point's inner study, or (null) why it cannot be run.
+  struct Inner {
+    std::shared_ptr<const studies::Study> study;
+    std::string error;
+  };
   /// Point `point`'s inner study, from the cache or parsed (thread-safe).
-  [[nodiscard]] std::shared_ptr<const studies::Study> inner(std::size_t point) const;
+  [[nodiscard]] Inner inner(std::size_t point) const;
 
   struct CacheSlot {
     std::mutex mutex;
+    bool filled = false;
     std::size_t point = 0;
-    std::shared_ptr<const studies::Study> study;  // null: empty slot
+    Inner inner;
   };
 
   SweepExpansion expansion_;
   std::string file_;
-  /// offsets_[j] = first case of point j; offsets_.back() = case_count(). size points + 1.
+  std::size_t case_count_ = 0;
+  /// Cases of every point when they are equal (offsets_ empty).
+  std::uint64_t cases_per_point_ = 0;
+  /// Unequal case counts only: offsets_[j] = first case of point j; offsets_.back() =
+  /// case_count(); size points + 1.
   std::vector<std::uint64_t> offsets_;
   /// Point 0's inner study (the reference for type and columns).
   std::unique_ptr<studies::Study> first_;

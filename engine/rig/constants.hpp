@@ -24,4 +24,8 @@ inline constexpr double kErrorReductionParameter = 0.2;
 /// the motor row by ~1e-10 rad/s, nine orders below the commanded wheel speed.
 inline constexpr double kConstraintForceMixing = 1.0e-10;
 
+/// Steps between two calls of the caller's stop predicate [-]: a step costs ~3 us, so a
+/// wall-clock predicate (~20 ns) costs < 0.02 % and a limit is met within ~0.2 ms.
+inline constexpr long kStopCheckSteps = 64;
+
 }  // namespace roverlab::rig

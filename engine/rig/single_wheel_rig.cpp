@@ -1,10 +1,10 @@
 // The dynamic single-wheel testbed (see single_wheel_rig.hpp; RCAST paper §3.2–3.3).
 // Blocks:
 //  [R1] argument and settings checks (all problems in one std::invalid_argument);
-//  [R2] quasi-static sinkage (MODEL.md §3) and the local soil stiffness dF_z/dz there, which
+//  [R2] quasi-static sinkage (docs/model.md §3) and the local soil stiffness dF_z/dz there, which
 //       sizes the vertical damper c = 2 zeta sqrt(k M);
 //  [R3] the ODE world: kinematic carriage, mount on a vertical slider, wheel on a motored hinge;
-//  [R4] the step loop: measured state -> evaluate_wheel_soil (MODEL.md §5, no root finding)
+//  [R4] the step loop: measured state -> evaluate_wheel_soil (docs/model.md §5, no root finding)
 //       -> soil wrench and damper force -> dWorldStep; averages over the final window.
 #include "engine/rig/single_wheel_rig.hpp"
 
@@ -210,6 +210,7 @@ std::string_view to_string(RigStatus status) {
     case RigStatus::sinkage_beyond_axle: return "sinkage_beyond_axle";
     case RigStatus::no_equilibrium: return "no_equilibrium";
     case RigStatus::ode_error: return "ode_error";
+    case RigStatus::stopped: return "stopped";
   }
   return "unknown";
 }
@@ -255,7 +256,8 @@ DynamicRigResult run_single_wheel_rig(const tm::WheelGeometry& wheel,
                                       double slip_angle_rad, double vertical_load_N,
                                       const tm::SoilMemory& memory,
                                       const tm::GaussLegendreRule& rule,
-                                      const DynamicRigSettings& settings) {
+                                      const DynamicRigSettings& settings,
+                                      const StopPredicate& stop) {
   check_arguments(wheel, commanded_slip, slip_angle_rad, vertical_load_N, settings);
   ensure_ode_initialised();
   ensure_ode_thread_data();
@@ -384,6 +386,10 @@ DynamicRigResult run_single_wheel_rig(const tm::WheelGeometry& wheel,
                      step, dt);
     }
     if (step == total_steps) break;
+    if (stop && step % kStopCheckSteps == 0 && stop()) {
+      return failure(RigStatus::stopped, "stopped by the caller" + where("wheel", step, dt), step,
+                     dt);
+    }
 
     // Wheel frame from the hinge: y along the axle, z up (the surface normal), x = y × z.
     dVector3 axle_raw;
@@ -396,7 +402,7 @@ DynamicRigResult run_single_wheel_rig(const tm::WheelGeometry& wheel,
     const double v_y_m_s = dot(velocity, axle);
     const double omega_rad_s = dot(vec_of(dBodyGetAngularVel(wheel_body)), axle);
 
-    // The wheel–soil law at the measured state (no root finding; MODEL.md §5).
+    // The wheel–soil law at the measured state (no root finding; docs/model.md §5).
     tm::ContactState state{};
     state.sinkage_m = sinkage_m;
     state.slip = tm::slip_ratio(v_x_m_s, omega_rad_s * r);
@@ -417,7 +423,7 @@ DynamicRigResult run_single_wheel_rig(const tm::WheelGeometry& wheel,
       window.add(forces, sinkage_m, state.slip, state.slip_angle_rad);
     }
 
-    // Soil wrench at the wheel centre (resultants about the axle, MODEL.md §1): DP along the
+    // Soil wrench at the wheel centre (resultants about the axle, docs/model.md §1): DP along the
     // heading, F_y along the axle, F_z up; the resisting torque T acts as -T about the axle.
     const Vec3 force_in_world{
         forces.drawbar_pull_N * heading.x + forces.lateral_force_N * axle.x,

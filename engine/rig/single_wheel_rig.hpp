@@ -8,7 +8,7 @@
 //
 // Unlike solve_quasi_static, sinkage here is a state of the multibody system: every step the
 // rig reads the wheel state from ODE, evaluates the wheel–soil law at that state (no root
-// finding; MODEL.md §5), applies the soil wrench to the wheel body and steps the world with
+// finding; docs/model.md §5), applies the soil wrench to the wheel body and steps the world with
 // dWorldStep. It is the quasi-static model's dynamic cross-check and the smallest exercise of
 // the contact plumbing (frames, signs, force application) that the rover uses.
 //
@@ -19,10 +19,11 @@
 //    wheel_mass, driven by the hinge motor at the commanded angular speed.
 //  The suspended mass is M = W/g, so its weight is the vertical load W = M g. The wheel is
 //  yawed by -beta about z, so the carriage velocity seen in the wheel frame (x heading, y axle,
-//  z up) has the commanded slip angle beta = atan2(v_y, v_x) (MODEL.md §1). The soil surface
+//  z up) has the commanded slip angle beta = atan2(v_y, v_x) (docs/model.md §1). The soil surface
 //  is the plane z = 0 (for a rut, the current surface; its history is in SoilMemory).
 #pragma once
 
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -39,7 +40,7 @@ namespace roverlab::rig {
 struct DynamicRigSettings {
   /// Fixed step of dWorldStep [s], > 0. dWorldStep (the exact Dantzig LCP), not QuickStep:
   /// QuickStep shuffles constraints with a process-wide random seed and is not reproducible
-  /// when worlds step in parallel (DESIGN.md "Data flow"). 1 ms resolves the vertical
+  /// when worlds step in parallel (docs/architecture.md "Data flow"). 1 ms resolves the vertical
   /// wheel–soil mode, whose natural frequency is about sqrt((n + 1/2) g / z) ~ 10–60 rad/s for
   /// sinkages of 5 mm to 5 cm (omega dt <= 0.06, far inside the explicit-force stability limit).
   double time_step_s = 0.001;
@@ -81,9 +82,15 @@ enum class RigStatus {
   no_equilibrium,
   /// dWorldStep reported a failure (ODE could not allocate its step memory).
   ode_error,
+  /// The caller's stop predicate returned true (a wall-clock limit of the case).
+  stopped,
 };
 
 [[nodiscard]] std::string_view to_string(RigStatus status);
+
+/// Asked every kStopCheckSteps steps (engine/rig/constants.hpp) whether to stop the run (the
+/// study's wall-clock limit; the rig itself never reads a clock). Empty: never stop.
+using StopPredicate = std::function<bool()>;
 
 /// The averaged outcome of one run (paper §3.3 steady-state means).
 struct DynamicRigResult {
@@ -91,7 +98,7 @@ struct DynamicRigResult {
   /// Empty when ok; otherwise what failed, naming the simulated time and the body.
   std::string message;
   /// The soil wrench on the wheel, every field averaged over the window (DP, T, F_z, F_y, the
-  /// breakdown and the angles); wheel frame, MODEL.md §1 signs. Zero unless status is ok.
+  /// breakdown and the angles); wheel frame, docs/model.md §1 signs. Zero unless status is ok.
   terramechanics::WheelSoilForces mean{};
   /// Mean sinkage z = r - axle height [m] over the window (0 unless ok).
   double mean_sinkage_m = 0.0;
@@ -139,11 +146,14 @@ struct DynamicRigResult {
 /// @param vertical_load_N load W [N] carried by the wheel, > wheel_mass g
 /// @param memory         the rut under the wheel (multipass), virgin soil by default
 /// @param rule           quadrature of the wheel–soil law
+/// @param stop           asked every kStopCheckSteps steps; true ends the run with status
+///                       stopped and the simulated time reached (empty: never)
 /// @throws std::invalid_argument for bad arguments or settings (every problem listed).
 [[nodiscard]] DynamicRigResult run_single_wheel_rig(
     const terramechanics::WheelGeometry& wheel, const terramechanics::SoilParameters& soil,
     const terramechanics::EffectSet& effects, double commanded_slip, double slip_angle_rad,
     double vertical_load_N, const terramechanics::SoilMemory& memory,
-    const terramechanics::GaussLegendreRule& rule, const DynamicRigSettings& settings);
+    const terramechanics::GaussLegendreRule& rule, const DynamicRigSettings& settings,
+    const StopPredicate& stop = {});
 
 }  // namespace roverlab::rig

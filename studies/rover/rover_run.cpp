@@ -97,6 +97,7 @@ void read_rover_common(FieldReader& reader, const RoverCommonDefaults& defaults,
     m.finish();
   }
   held_joints_field(reader, out.brake_held_joints);
+  read_time_limit(reader, out.time_limit_s);
   if (const Json* series = reader.member("series")) {
     FieldReader s(*series, reader.pointer("series"), sink);
     s.integer("every_n_steps", out.series.every_n_steps, 1, RoverRunLimits::kMaxSeriesEveryNSteps,
@@ -166,6 +167,7 @@ void write_rover_common(const RoverCommon& common, Json& out) {
   out["model"] = model;
   FieldWriter w(out);
   held_joints_field(w, common.brake_held_joints);
+  out["time_limit_s"] = common.time_limit_s;
   if (common.series.enabled()) out["series"] = {{"every_n_steps", common.series.every_n_steps}};
 }
 
@@ -183,7 +185,7 @@ std::vector<ColumnInfo> rover_series_columns(std::size_t wheel_count) {
       {"yaw_rad", "rad",
        "chassis yaw about the plane normal since the start of the run (+ left, unwrapped)"},
       {"mean_slip", "-",
-       "wheel slip (MODEL.md §1, not limited; backward drift gives s > 1) averaged over the "
+       "wheel slip (docs/model.md §1, not limited; backward drift gives s > 1) averaged over the "
        "wheels in contact driven forward; NaN if none (point turn)"},
       {"mean_sinkage_m", "m", "sinkage averaged over the wheels in contact; NaN if none"},
       {"wheels_in_contact", "-", "number of wheels touching the soil"},
@@ -197,7 +199,7 @@ std::vector<ColumnInfo> rover_series_columns(std::size_t wheel_count) {
     const std::string wheel = "wheel" + std::to_string(w);
     const std::string which = "wheel " + std::to_string(w) + " (of the chassis's \"wheels\"): ";
     columns.push_back({wheel + "_slip", "-",
-                       which + "slip ratio the wheel-soil law was evaluated at (MODEL.md §1, in "
+                       which + "slip ratio the wheel-soil law was evaluated at (docs/model.md §1, in "
                                "the wheel's direction of travel, limited to [-1, 1]; 0 out of "
                                "contact or held by static friction)"});
     columns.push_back({wheel + "_sinkage_m", "m", which + "sinkage (0 out of contact)"});
@@ -328,7 +330,7 @@ int root_body(const rover::ChassisSpec& c) {
   return 0;
 }
 
-// Slip of a wheel driven forward (rim speed > 0) for the metrics (MODEL.md §1 with the carrier
+// Slip of a wheel driven forward (rim speed > 0) for the metrics (docs/model.md §1 with the carrier
 // speed v signed along the wheel heading): driving form 1 - v/(omega r) when omega r >= v, skid
 // form omega r / v - 1 otherwise; a carrier drifting backwards gives s > 1, not clamped, so the
 // mean is continuous in the inputs.
@@ -342,6 +344,8 @@ double metric_slip(const rover::WheelState& w, double radius_m) {
 
 // [R3] One run.
 RunMetrics run_rover(const RoverCommon& common, const RunOptions& options) {
+  const CaseDeadline own_deadline(common.time_limit_s);
+  const CaseDeadline& deadline = options.deadline != nullptr ? *options.deadline : own_deadline;
   const rover::ChassisSpec& chassis = common.rover.chassis;
   terrain::TerrainFeatures features = common.terrain;
   for (const terrain::RigidBox& box : options.extra_obstacles) features.obstacles.push_back(box);
@@ -388,6 +392,11 @@ RunMetrics run_rover(const RoverCommon& common, const RunOptions& options) {
     out.series = {};  // a failed run has no series
     return out;
   };
+  auto check_deadline = [&](long k, const char* phase) {
+    if (k % TimeLimits::kCheckEverySteps == 0 && deadline.expired()) {
+      throw TimeLimitReached(deadline.limit_s(), rover.time_s(), phase);
+    }
+  };
 
   // Settle, braked.
   const Vector3d com_start = com();
@@ -395,6 +404,7 @@ RunMetrics run_rover(const RoverCommon& common, const RunOptions& options) {
   Vector3d com_settle_half = com_start;
   for (long k = 0; k < settle_steps; ++k) {
     if (k == settle_half) com_settle_half = com();
+    check_deadline(k, "settling");
     if (rover.step() != rover::RoverStatus::ok) return fail("settling");
   }
   const Vector3d com_settled = com();
@@ -514,6 +524,7 @@ RunMetrics run_rover(const RoverCommon& common, const RunOptions& options) {
 
   for (long k = 0; k < run_steps; ++k) {
     if (k == half_step) com_half = com();
+    check_deadline(k, "running");
     controller.update(rover, static_cast<double>(k) * dt);
     if (timeline != nullptr) {
       // Planned body speed at the step's midpoint (GaitTimeline), integrated like the motion.

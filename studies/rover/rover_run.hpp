@@ -17,6 +17,8 @@
 //            locomotion never moves are held (LocomotionController::held_joints): braked =
 //            rigid (ode_rover.hpp "Braked joints": ASSUMED self-locking brakes, no holding
 //            current, ~3x faster), servo = their PI position loops (holding current counted)
+//   "time_limit_s": wall-clock limit of the case [s] (default 3600; studies/case_deadline.hpp):
+//            a run past it stops with TimeLimitReached, the case is failed_time_limit
 //   "series": {"every_n_steps": k}   optional: record the time series of the run phase, every
 //            k-th step (k >= 1 a whole number; absent = no series, the default)
 //
@@ -54,6 +56,7 @@
 #include "engine/locomotion/locomotion.hpp"
 #include "engine/rover/ode_rover.hpp"
 #include "engine/terrain/terrain.hpp"
+#include "studies/case_deadline.hpp"
 #include "studies/model_fields.hpp"
 #include "studies/rover/rover_spec.hpp"
 #include "studies/study.hpp"
@@ -145,6 +148,8 @@ struct RoverCommon {
   /// "held_joints": the idle steering and walking joints braked (rigid) or servo-held.
   bool brake_held_joints = true;
   SeriesSettings series{};
+  /// "time_limit_s": wall-clock limit of one case [s], > 0 (case_deadline.hpp).
+  double time_limit_s = TimeLimits::kDefault_s;
 };
 
 /// Defaults a study type gives the common keys.
@@ -196,7 +201,7 @@ struct RunMetrics {
   double rim_travel_m = 0.0;
   /// Nominal speed over the last half [m/s] (as rim_travel_m).
   double last_half_nominal_speed_m_s = 0.0;
-  /// Slip: driving, the wheel slip (MODEL.md §1, backward drift gives s > 1) of the wheels
+  /// Slip: driving, the wheel slip (docs/model.md §1, backward drift gives s > 1) of the wheels
   /// driven forward, averaged over wheels and the steps of the last half (NaN if none); a gait,
   /// the body slip travel_slip (the slip of the ExoTeR wheel-walking trials: achieved over
   /// planned travel). NaN for the point turn.
@@ -238,10 +243,15 @@ struct RunOptions {
   double slope_rad = 0.0;
   /// Extra rigid obstacles (obstacle study), in the terrain frame.
   std::vector<terrain::RigidBox> extra_obstacles;
+  /// The case's deadline (a search of several runs shares one); null: the run starts its own
+  /// from common.time_limit_s.
+  const CaseDeadline* deadline = nullptr;
 };
 
 /// One run (see the banner). Never throws for a physical failure (status + message); throws
-/// std::invalid_argument only for inputs check_rover_common would have rejected.
+/// TimeLimitReached when the deadline passes (looked at every TimeLimits::kCheckEverySteps
+/// steps of settling and running), and std::invalid_argument only for inputs
+/// check_rover_common would have rejected.
 [[nodiscard]] RunMetrics run_rover(const RoverCommon& common, const RunOptions& options);
 
 /// Smallest rim speed a drive may command [m/s]: twice the static-friction threshold

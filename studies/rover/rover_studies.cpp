@@ -395,13 +395,20 @@ Json RoverStudy::case_resolved(std::size_t i) const {
   return out;
 }
 
+// Only cross_hill has a slope per case; the others run on the level (traverse, point_turn,
+// obstacle) or search the slope (max_slope, whose result is max_slope_deg): no slope column.
+namespace {
+bool has_slope_column(RoverStudyKind kind) { return kind == RoverStudyKind::cross_hill; }
+}  // namespace
+
 const std::vector<ColumnInfo>& RoverStudy::parameter_columns() const {
-  static const std::vector<ColumnInfo> columns = {
-      {"slope_deg", "deg", "inclination of the soil plane (0 for the level studies)"},
+  static const std::vector<ColumnInfo> with_slope = {
+      {"slope_deg", "deg", "inclination of the soil plane"},
       {"heading_deg", "deg", "rover heading from the steepest ascent"},
       {"rim_speed_m_s", "m/s", "commanded rim speed of driven wheels (mean over the wheels)"},
       {"duration_s", "s", "run time after settling"}};
-  return columns;
+  static const std::vector<ColumnInfo> level(with_slope.begin() + 1, with_slope.end());
+  return has_slope_column(spec_.kind) ? with_slope : level;
 }
 
 const std::vector<ColumnInfo>& RoverStudy::label_columns() const { return rover_label_columns(); }
@@ -421,19 +428,20 @@ std::size_t RoverStudy::metric_index(std::string_view name) const {
 
 std::vector<CsvColumn> RoverStudy::csv_columns() const {
   using S = CsvColumn::Source;
-  std::vector<CsvColumn> c = {{"rover", S::label, 0},
-                              {"soil", S::label, 1},
-                              {"locomotion", S::label, 2},
-                              {"slope_deg", S::parameter, 0}};
+  std::vector<CsvColumn> c = {{"rover", S::label, 0}, {"soil", S::label, 1}, {"locomotion", S::label, 2}};
+  if (has_slope_column(spec_.kind)) c.push_back({"slope_deg", S::parameter, 0});
   const std::vector<ColumnInfo>& m = metric_columns();
   for (std::size_t i = 0; i < m.size(); ++i) c.push_back({m[i].name, S::metric, i});
   return c;
 }
 
 std::vector<double> RoverStudy::case_parameters(std::size_t i) const {
-  return {spec_.slopes_rad.at(i) * kDegPerRad, spec_.common.heading_rad * kDegPerRad,
-          spec_.kind == RoverStudyKind::point_turn ? 0.0 : rim_speed(spec_),
-          spec_.common.duration_s};
+  std::vector<double> p;
+  if (has_slope_column(spec_.kind)) p.push_back(spec_.slopes_rad.at(i) * kDegPerRad);
+  p.push_back(spec_.common.heading_rad * kDegPerRad);
+  p.push_back(spec_.kind == RoverStudyKind::point_turn ? 0.0 : rim_speed(spec_));
+  p.push_back(spec_.common.duration_s);
+  return p;
 }
 
 std::vector<std::string> RoverStudy::case_labels(std::size_t) const {
@@ -474,6 +482,18 @@ CaseOutcome internal_failure(const RoverStudySpec& spec, const std::string& what
   return o;
 }
 
+// A case past its "time_limit_s": no measurement but how far its last run got.
+CaseOutcome time_limit_failure(const RoverStudySpec& spec, const TimeLimitReached& reached) {
+  CaseOutcome o;
+  o.status = CaseStatus::failed_time_limit;
+  o.message = reached.what();
+  const std::vector<MetricDef>& defs = metrics_of(spec.kind);
+  for (const MetricDef& d : defs) {
+    o.metrics.push_back(d.info.name == "simulated_time_s" ? reached.simulated_time_s() : kNaN);
+  }
+  return o;
+}
+
 }  // namespace
 
 CaseOutcome RoverStudy::run_case(std::size_t i) const {
@@ -483,6 +503,8 @@ CaseOutcome RoverStudy::run_case(std::size_t i) const {
       case RoverStudyKind::obstacle: return run_obstacle();
       default: return run_single(spec_.slopes_rad.at(i));
     }
+  } catch (const TimeLimitReached& reached) {
+    return time_limit_failure(spec_, reached);
   } catch (const std::exception& error) {
     return internal_failure(spec_, error.what());
   }
@@ -509,11 +531,19 @@ CaseOutcome RoverStudy::run_single(double slope_rad) const {
 // max_slope: bisection on the slope with the banner's success criterion.
 CaseOutcome RoverStudy::run_max_slope() const {
   CaseData d;
+  const CaseDeadline deadline(spec_.common.time_limit_s);  // one for the whole search
   auto run_at = [&](double deg) {
     RunOptions options;
     options.slope_rad = deg / kDegPerRad;
+    options.deadline = &deadline;
     ++d.runs;
-    RunMetrics r = run_rover(spec_.common, options);
+    RunMetrics r;
+    try {
+      r = run_rover(spec_.common, options);
+    } catch (const TimeLimitReached& reached) {
+      throw reached.with_context("run " + std::to_string(d.runs) + " of the search, at " +
+                                 input::format_number(deg) + " deg");
+    }
     if (r.status != rover::RoverStatus::ok && ++d.failed_runs == 1) {
       d.first_failure = "at " + input::format_number(deg) + " deg: " + r.message;
     }
@@ -598,11 +628,18 @@ CaseOutcome RoverStudy::run_obstacle() const {
     }
   }
   const double face_x = front_x + spec_.clearance_m;
+  const CaseDeadline deadline(spec_.common.time_limit_s);  // one for the whole search
   auto surmounted = [&](double height_m, RunMetrics& out) {
     RunOptions options;
     if (height_m > 0.0) options.extra_obstacles.push_back(terrain::step_obstacle(face_x, height_m));
+    options.deadline = &deadline;
     ++d.runs;
-    out = run_rover(spec_.common, options);
+    try {
+      out = run_rover(spec_.common, options);
+    } catch (const TimeLimitReached& reached) {
+      throw reached.with_context("run " + std::to_string(d.runs) + " of the search, a " +
+                                 input::format_number(height_m) + " m step");
+    }
     if (out.status != rover::RoverStatus::ok && ++d.failed_runs == 1) {
       d.first_failure = "at a " + input::format_number(height_m) + " m step: " + out.message;
     }

@@ -118,7 +118,7 @@ const std::vector<ColumnInfo>& SlopeClimbStudy::metric_columns() const {
        "travel (leg kinematics without slip)"},
       {"travel_ratio", "-", "heading_travel_m / rim_travel_m (1 - run-average slip)"},
       {"mean_slip", "-",
-       "driving: wheel slip (MODEL.md §1, backward drift gives s > 1) averaged over the wheels "
+       "driving: wheel slip (docs/model.md §1, backward drift gives s > 1) averaged over the wheels "
        "driven forward and the steps of the last half; a gait: travel_slip"},
       {"travel_slip", "-",
        "1 - heading travel / nominal travel over the last half of the drive (body slip)"},
@@ -184,6 +184,10 @@ std::vector<std::string> SlopeClimbStudy::case_labels(std::size_t) const {
 CaseOutcome SlopeClimbStudy::run_case(std::size_t i) const {
   try {
     return run(spec_.slopes_rad.at(i));
+  } catch (const TimeLimitReached& reached) {
+    return failed(CaseStatus::failed_time_limit,
+                  std::string(reached.what()) + " (" + describe_case(spec_.slopes_rad.at(i)) + ")",
+                  reached.simulated_time_s());
   } catch (const std::exception& error) {
     return failed(CaseStatus::failed_internal, std::string("internal error: ") + error.what(),
                   kNaN);

@@ -109,6 +109,7 @@ SingleWheelSpec read_single_wheel_spec(const Json& document, const std::string& 
   spec.slip_angles_rad.clear();
   for (const double deg : slip_angles_deg) spec.slip_angles_rad.push_back(deg / kDegPerRad);
   reader.integer("passes", spec.passes, 1, kMaxPasses);
+  read_time_limit(reader, spec.time_limit_s);
 
   if (const Json* effects = reader.member("effects")) {
     spec.effects = read_effects(*effects, "/effects", spec.soil.parameters, sink);
@@ -137,7 +138,10 @@ std::unique_ptr<Study> parse_single_wheel(const Json& document, const std::strin
 }
 
 SingleWheelStudy::SingleWheelStudy(SingleWheelSpec spec, std::string input_file)
-    : spec_(std::move(spec)), input_file_(std::move(input_file)), rule_(spec_.model.nodes_per_region) {}
+    : spec_(std::move(spec)),
+      input_file_(std::move(input_file)),
+      rule_(spec_.model.nodes_per_region),
+      resolved_(make_resolved()) {}
 
 std::size_t SingleWheelStudy::case_count() const {
   return spec_.slip_angles_rad.size() * spec_.slips.size() * static_cast<std::size_t>(spec_.passes);
@@ -149,7 +153,9 @@ SingleWheelStudy::CaseIndex SingleWheelStudy::index(std::size_t i) const {
   return {i / per_angle, (i % per_angle) / passes, static_cast<int>(i % passes) + 1};
 }
 
-Json SingleWheelStudy::resolved() const {
+Json SingleWheelStudy::resolved() const { return resolved_; }
+
+Json SingleWheelStudy::make_resolved() const {
   Json out;
   out["study"] = "single_wheel";
   if (!spec_.description.empty()) out["description"] = spec_.description;
@@ -174,12 +180,13 @@ Json SingleWheelStudy::resolved() const {
     dynamic_fields(d, spec_.dynamic);
     out["dynamic"] = dynamic;
   }
+  out["time_limit_s"] = spec_.time_limit_s;
   return out;
 }
 
 const std::vector<ColumnInfo>& SingleWheelStudy::parameter_columns() const {
   static const std::vector<ColumnInfo> columns = {
-      {"slip", "-", "commanded slip ratio (MODEL.md §1: driving form s >= 0, skid form s < 0)"},
+      {"slip", "-", "commanded slip ratio (docs/model.md §1: driving form s >= 0, skid form s < 0)"},
       {"slip_angle_deg", "deg", "slip angle beta = atan2(v_y, v_x) of the carrier velocity"},
       {"pass", "-", "pass number of the wheel over its own rut (1 = virgin soil)"},
       {"vertical_load_N", "N", "vertical load W carried by the wheel"}};
@@ -248,7 +255,7 @@ std::vector<std::string> SingleWheelStudy::case_labels(std::size_t) const {
 
 Json SingleWheelStudy::case_resolved(std::size_t i) const {
   const CaseIndex c = index(i);
-  Json out = resolved();
+  Json out = resolved_;
   out["slips"] = Json::array({spec_.slips[c.slip]});
   out["slip_angle_deg"] = Json::array({spec_.slip_angles_rad[c.slip_angle] * kDegPerRad});
   out["pass"] = c.pass;
@@ -259,13 +266,16 @@ Json SingleWheelStudy::case_resolved(std::size_t i) const {
 CaseOutcome SingleWheelStudy::run_case(std::size_t i) const {
   const CaseIndex c = index(i);
   try {
-    return spec_.mode == SingleWheelMode::dynamic ? run_dynamic(c) : run_quasi_static(c);
+    const CaseDeadline deadline(spec_.time_limit_s);
+    return spec_.mode == SingleWheelMode::dynamic ? run_dynamic(c, deadline)
+                                                  : run_quasi_static(c, deadline);
   } catch (const std::exception& error) {
     return failed(CaseStatus::failed_internal, std::string("internal error: ") + error.what());
   }
 }
 
-CaseOutcome SingleWheelStudy::run_quasi_static(const CaseIndex& c) const {
+CaseOutcome SingleWheelStudy::run_quasi_static(const CaseIndex& c,
+                                               const CaseDeadline& deadline) const {
   const double slip = spec_.slips[c.slip];
   const double beta = spec_.slip_angles_rad[c.slip_angle];
   // Passes 1..c.pass in sequence: each starts on the rut the previous one left (multipass);
@@ -273,6 +283,12 @@ CaseOutcome SingleWheelStudy::run_quasi_static(const CaseIndex& c) const {
   tm::SoilMemory memory{};
   tm::QuasiStaticResult result{};
   for (int pass = 1; pass <= c.pass; ++pass) {
+    // A pass is one equilibrium (~50 us): the clock is looked at between passes.
+    if (pass > 1 && deadline.expired()) {
+      return failed(CaseStatus::failed_time_limit,
+                    time_limit_message(deadline.limit_s(), kNaN,
+                                       "quasi-static, before " + describe_point(slip, beta, pass)));
+    }
     if (pass > 1 && spec_.effects.multipass.enabled) {
       memory = tm::memory_after_pass(memory, result.sinkage_m, spec_.effects.multipass);
     }
@@ -299,7 +315,7 @@ CaseOutcome SingleWheelStudy::run_quasi_static(const CaseIndex& c) const {
   return outcome;
 }
 
-CaseOutcome SingleWheelStudy::run_dynamic(const CaseIndex& c) const {
+CaseOutcome SingleWheelStudy::run_dynamic(const CaseIndex& c, const CaseDeadline& deadline) const {
   const double slip = spec_.slips[c.slip];
   const double beta = spec_.slip_angles_rad[c.slip_angle];
   tm::SoilMemory memory{};
@@ -309,7 +325,13 @@ CaseOutcome SingleWheelStudy::run_dynamic(const CaseIndex& c) const {
       memory = tm::memory_after_pass(memory, result.mean_sinkage_m, spec_.effects.multipass);
     }
     result = rig::run_single_wheel_rig(spec_.wheel, spec_.soil.parameters, spec_.effects, slip,
-                                       beta, spec_.vertical_load_N, memory, rule_, spec_.dynamic);
+                                       beta, spec_.vertical_load_N, memory, rule_, spec_.dynamic,
+                                       [&deadline] { return deadline.expired(); });
+    if (result.status == rig::RigStatus::stopped) {
+      return failed(CaseStatus::failed_time_limit,
+                    time_limit_message(deadline.limit_s(), result.simulated_time_s,
+                                       describe_point(slip, beta, pass)));
+    }
     if (result.status != rig::RigStatus::ok) {
       const CaseStatus status = result.status == rig::RigStatus::no_equilibrium
                                     ? CaseStatus::failed_no_equilibrium

@@ -1,6 +1,6 @@
 // The single-wheel testbed study (RCAST paper §3–4): one wheel, one soil, one vertical load,
 // a list of slips (driving and skid), slip angles and passes; each (slip angle, slip, pass) is
-// one case. Modes: quasi_static (force balance F_z = W per point, MODEL.md §3) and dynamic
+// one case. Modes: quasi_static (force balance F_z = W per point, docs/model.md §3) and dynamic
 // (an ODE wheel on a carriage carrying the load, driven at the commanded slip until steady,
 // the last seconds averaged as the paper's testbed did; engine/rig).
 #pragma once
@@ -11,6 +11,7 @@
 
 #include "engine/rig/single_wheel_rig.hpp"
 #include "engine/terramechanics/quadrature.hpp"
+#include "studies/case_deadline.hpp"
 #include "studies/model_fields.hpp"
 #include "studies/study.hpp"
 
@@ -35,6 +36,8 @@ struct SingleWheelSpec {
   tm::EffectSet effects{};
   ModelSettings model{};
   rig::DynamicRigSettings dynamic{};
+  /// "time_limit_s": wall-clock limit of one case [s], > 0 (studies/case_deadline.hpp).
+  double time_limit_s = TimeLimits::kDefault_s;
 };
 
 /// Metric columns of a single-wheel case, in order (see SingleWheelStudy::metric_columns).
@@ -87,12 +90,16 @@ class SingleWheelStudy final : public Study {
     int pass;  // 1-based
   };
   [[nodiscard]] CaseIndex index(std::size_t i) const;
-  [[nodiscard]] CaseOutcome run_quasi_static(const CaseIndex& c) const;
-  [[nodiscard]] CaseOutcome run_dynamic(const CaseIndex& c) const;
+  [[nodiscard]] CaseOutcome run_quasi_static(const CaseIndex& c, const CaseDeadline& deadline) const;
+  [[nodiscard]] CaseOutcome run_dynamic(const CaseIndex& c, const CaseDeadline& deadline) const;
+
+  /// The resolved document, built from spec_ (once: the writer asks for it for every case).
+  [[nodiscard]] input::Json make_resolved() const;
 
   SingleWheelSpec spec_;
   std::string input_file_;
   tm::GaussLegendreRule rule_;
+  input::Json resolved_;
 };
 
 /// Parses a single-wheel study document (throws input::InputErrors with every error).

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <set>
@@ -275,6 +276,46 @@ TEST(Expansion, RandomAxisIsStratifiedOverMinMax) {
   const SweepExpansion again(read(with_sweep(R"({"random": {"count": 64, "seed": 99, "axes": [
       {"pointer": "/a", "min": -2, "max": 6}, {"pointer": "/c/d", "min": 0.5, "max": 0.75}]}})")));
   for (std::size_t j = 0; j < kCount; ++j) EXPECT_EQ(sweep.document(j), again.document(j));
+}
+
+TEST(Expansion, RandomAxisOverTheWholeDoubleRangeDoesNotOverflow) {
+  // max - min = 2e308 overflows; the samples must still fill [min, max] stratum by stratum.
+  constexpr std::uint64_t kCount = 16;
+  const SweepExpansion sweep(read(with_sweep(R"({"random": {"count": 16, "seed": 3, "axes": [
+      {"pointer": "/a", "min": -1e308, "max": 1e308}]}})")));
+  ASSERT_EQ(sweep.size(), kCount);
+  std::set<int> strata;
+  for (std::size_t j = 0; j < kCount; ++j) {
+    const double a = sweep.document(j)["a"].get<double>();
+    ASSERT_TRUE(std::isfinite(a)) << j;
+    ASSERT_GE(a, -1e308);
+    ASSERT_LE(a, 1e308);
+    strata.insert(static_cast<int>(std::floor((a / 1e308 + 1.0) * 0.5 * kCount)));
+  }
+  EXPECT_EQ(strata.size(), kCount);  // not all at one end (each stratum once)
+}
+
+TEST(Expansion, AxisValuePointsHoldEveryAxisValueOnce) {
+  // grid 3 x zip 2 x random 4: radices (3, 2, 4), strides (8, 4, 1).
+  const SweepExpansion sweep(read(with_sweep(R"({"grid": [{"pointer": "/a", "values": [1, 2, 3]}],
+      "zip": [[{"pointer": "/b", "values": ["x", "y"]}]],
+      "random": {"count": 4, "axes": [{"pointer": "/c/d", "min": 0, "max": 1}]}})")));
+  ASSERT_EQ(sweep.size(), 24u);
+  EXPECT_EQ(sweep.axis_value_points(4), (std::vector<std::size_t>{0, 1, 2, 3, 4, 8, 16}));
+  // Beyond max_samples: the samples with the smallest and largest value only.
+  const std::vector<std::size_t> few = sweep.axis_value_points(3);
+  double lowest = 1.0, highest = 0.0;
+  for (std::size_t s = 0; s < 4; ++s) {
+    lowest = std::min(lowest, sweep.document(s)["c"]["d"].get<double>());
+    highest = std::max(highest, sweep.document(s)["c"]["d"].get<double>());
+  }
+  std::vector<double> sampled;
+  for (const std::size_t j : few) {
+    if (j < 4) sampled.push_back(sweep.document(j)["c"]["d"].get<double>());
+  }
+  EXPECT_NE(std::find(sampled.begin(), sampled.end(), lowest), sampled.end());
+  EXPECT_NE(std::find(sampled.begin(), sampled.end(), highest), sampled.end());
+  EXPECT_LE(few.size(), 1u + 2u + 2u + 1u);
 }
 
 // --- validation ---------------------------------------------------------------------------------

@@ -7,6 +7,7 @@
 
 #include "tests/support/expected_files.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -26,7 +27,7 @@ using input::InputErrors;
 using studies::CaseStatus;
 using studies::SingleWheelMetric;
 
-// The limit of `roverlab run` without --max-cases (app/run_command.hpp, issue 4).
+// The limit of `roverlab run` without --max-cases (app/run_command.hpp).
 constexpr long long kDefaultMaxCases = 100000;
 
 const fs::path kExample =
@@ -169,7 +170,7 @@ TEST(SweepStudy, EveryCaseOfTheExampleRunsWithFiniteMetrics) {
 
 TEST(SweepStudy, GrousersRaiseDrawbarPullInTheSweep) {
   // The swept grouser count reaches the model: at every radius, soil and slip the 18-grouser
-  // wheel pulls more than the smooth one (grouser thrust, MODEL.md §4 grousers).
+  // wheel pulls more than the smooth one (grouser thrust, docs/model.md §4 grousers).
   const auto study = parse_study_or_sweep(load(kExample), kExample.string(), kDefaultMaxCases);
   const std::size_t dp = metric(SingleWheelMetric::drawbar_pull_N);
   for (std::size_t group = 0; group < 6; ++group) {  // (radius, soil)
@@ -386,6 +387,88 @@ std::size_t resident_bytes() {
   return pages_resident * 4096;
 }
 
+// A grid of a0 x a1 x loads on a custom soil: every a0 and every a1 value is valid with the
+// other's first value, but a0 = 0.7 with a1 = 0.4 breaks a0 + a1 <= 1 (a cross-check of two
+// swept keys). `loads` values of the load axis make the sweep 4 x loads points.
+Json combination_sweep(int loads) {
+  Json document = table4_with("{}");
+  document["soil"] = {{"base", "mit_dry_sand_tuned"}, {"a0", 0.4}, {"a1", 0.3}};
+  document["slips"] = Json::array({0.2});
+  Json values = Json::array();
+  for (int k = 0; k < loads; ++k) values.push_back(20.0 + 0.001 * k);
+  document["sweep"] = {{"grid", Json::array({{{"pointer", "/soil/a0"}, {"values", {0.4, 0.7}}},
+                                             {{"pointer", "/soil/a1"}, {"values", {0.3, 0.4}}},
+                                             {{"pointer", "/vertical_load_N"}, {"values", values}}})}};
+  return document;
+}
+
+TEST(SweepStudy, EveryPointIsValidatedUpToTheLimit) {
+  // 4 x 25000 = 100 000 points: each parsed, so the bad combination is refused up front.
+  const std::string errors = errors_of(combination_sweep(25000), kDefaultMaxCases);
+  EXPECT_NE(errors.find("/soil/a1 (sweep point 75000: /soil/a0 = 0.7, /soil/a1 = 0.4"),
+            std::string::npos)
+      << errors;
+  EXPECT_NE(errors.find("and 24999 more points"), std::string::npos) << errors;
+}
+
+TEST(SweepStudy, BeyondTheLimitEveryAxisValueIsValidatedAndBadCombinationsAreRecorded) {
+  // 4 x 25001 points: one beyond kValidateEveryPointUpTo. Axis values are checked once each;
+  // the bad combination is not a value of its own, so it is found when its cases run.
+  ASSERT_GT(4u * 25001u, kValidateEveryPointUpTo);
+  const auto study = parse_study_or_sweep(combination_sweep(25001), "big.json", kNoCaseLimit);
+  const SweepStudy& sweep = as_sweep(*study);
+  ASSERT_EQ(sweep.case_count(), 4u * 25001u);
+  EXPECT_EQ(sweep.memory_bytes(), 0u);
+  const std::size_t bad = 3 * 25001;  // a0 = 0.7, a1 = 0.4, the first load
+  EXPECT_EQ(sweep.point_of_case(bad), bad);
+  const studies::CaseOutcome outcome = sweep.run_case(bad);
+  EXPECT_EQ(outcome.status, CaseStatus::failed_bad_spec);
+  EXPECT_NE(outcome.message.find("invalid sweep point 75003"), std::string::npos) << outcome.message;
+  EXPECT_NE(outcome.message.find("/soil/a1"), std::string::npos) << outcome.message;
+  ASSERT_EQ(outcome.metrics.size(), sweep.metric_columns().size());
+  EXPECT_TRUE(std::isnan(outcome.metrics[0]));
+  // Its swept values are still reported; the inner columns are NaN / empty.
+  const std::vector<double> p = sweep.case_parameters(bad);
+  ASSERT_EQ(p.size(), sweep.parameter_columns().size());
+  EXPECT_EQ(p[0], 0.7);
+  EXPECT_EQ(p[1], 0.4);
+  EXPECT_TRUE(std::isnan(p[3]));
+  EXPECT_EQ(sweep.case_labels(bad).size(), sweep.label_columns().size());
+  EXPECT_TRUE(sweep.case_resolved(bad).contains("invalid_sweep_point"));
+  // A valid point next to it runs.
+  EXPECT_EQ(sweep.run_case(2 * 25001).status, CaseStatus::ok);
+  // An axis value invalid on its own is still refused before anything runs.
+  Json document = combination_sweep(25001);
+  document["sweep"]["grid"][1]["values"] = {0.3, 0.5};  // a1 = 0.5 > a0 = 0.4
+  const std::string errors = errors_of(document, kNoCaseLimit);
+  EXPECT_NE(errors.find("/soil/a1 (sweep point 25001: /soil/a0 = 0.4, /soil/a1 = 0.5"),
+            std::string::npos)
+      << errors;
+}
+
+TEST(SweepStudy, BeyondTheLimitUnequalCaseCountsAreRefused) {
+  Json document = combination_sweep(25001);
+  document["sweep"]["grid"][1] = {{"pointer", "/slips"}, {"values", {{0.2}, {0.2, 0.3}}}};
+  const std::string errors = errors_of(document, kNoCaseLimit);
+  EXPECT_NE(errors.find("sweep.json: /sweep: expected the same number of cases at every sweep "
+                        "point"),
+            std::string::npos)
+      << errors;
+  EXPECT_NE(errors.find("with 2 cases"), std::string::npos) << errors;
+}
+
+TEST(SweepStudy, UnequalCaseCountsUseAnOffsetTable) {
+  Json document = table4_with(R"({"grid": [{"pointer": "/slips", "values": [[0.1], [0.1, 0.2, 0.3], [0.4, 0.5]]}]})");
+  const auto study = parse_study_or_sweep(document, "sweep.json", kDefaultMaxCases);
+  const SweepStudy& sweep = as_sweep(*study);
+  ASSERT_EQ(sweep.case_count(), 6u);
+  EXPECT_EQ(sweep.memory_bytes(), 4 * sizeof(std::uint64_t));
+  const std::size_t points[] = {0, 1, 1, 1, 2, 2};
+  for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(sweep.point_of_case(i), points[i]) << i;
+  EXPECT_EQ(sweep.first_case_of_point(2), 4u);
+  EXPECT_EQ(sweep.case_parameters(5)[0], 0.5);  // the slip (the swept lists are labels)
+}
+
 TEST(SweepStudy, HundredThousandPointsCostBytesPerPoint) {
   // 1000 loads x 100 radii, one slip each: 100 000 points and cases, parsed, never run.
   constexpr std::size_t kPoints = 100000;
@@ -408,8 +491,8 @@ TEST(SweepStudy, HundredThousandPointsCostBytesPerPoint) {
   ASSERT_EQ(sweep.case_count(), kPoints);
   EXPECT_EQ(sweep.case_parameters(kPoints - 1)[0], loads.back());
 
-  // The sweep's own per-point storage is the offset table: 8 bytes per point (+1 entry).
-  EXPECT_EQ(sweep.memory_bytes(), (kPoints + 1) * sizeof(std::uint64_t));
+  // Every point has one case: no per-point storage at all (the offsets are arithmetic).
+  EXPECT_EQ(sweep.memory_bytes(), 0u);
   // The whole process grew by far less than one parsed study per point would take; a
   // generous bound (40 bytes per point) allows for allocator slack.
   const std::size_t growth = after > before ? after - before : 0;
@@ -424,6 +507,36 @@ TEST(SweepStudy, HundredThousandPointsCostBytesPerPoint) {
   document["sweep"]["grid"][0]["values"] = loads;
   EXPECT_NE(errors_of(document, 1999).find("found 2000 cases (1000 sweep points)"),
             std::string::npos);
+}
+
+TEST(ShardCases, AreTheShardMinusTheDoneIdsInOrder) {
+  constexpr std::size_t kCases = 50;
+  const std::vector<std::vector<std::size_t>> done_sets = {
+      {}, {0, 1, 2, 3, 4, 5}, {0, 3, 6, 9, 12, 15, 48}, {49}, {7, 8, 9, 10, 11, 12, 13, 14}};
+  for (int n = 1; n <= 4; ++n) {
+    for (int k = 1; k <= n; ++k) {
+      for (const auto& done : done_sets) {
+        RunOptions options;
+        options.shard_index = k;
+        options.shard_count = n;
+        options.done_ids = done;
+        std::vector<std::size_t> expected;
+        for (std::size_t id = 0; id < kCases; ++id) {
+          const bool in_shard = id % static_cast<std::size_t>(n) == static_cast<std::size_t>(k - 1);
+          if (in_shard && std::find(done.begin(), done.end(), id) == done.end()) {
+            expected.push_back(id);
+          }
+        }
+        const ShardCases cases(kCases, options);
+        ASSERT_EQ(cases.count(), expected.size()) << k << "/" << n;
+        for (std::size_t i = 0; i < expected.size(); ++i) {
+          ASSERT_EQ(cases.id(i), expected[i]) << k << "/" << n << " case " << i;
+        }
+        EXPECT_EQ(shard_cases(kCases, options), expected);
+        EXPECT_EQ(shard_case_count(kCases, options), expected.size());
+      }
+    }
+  }
 }
 
 }  // namespace

@@ -1,10 +1,10 @@
 // Tests of the dynamic single-wheel testbed (engine/rig/single_wheel_rig.hpp, RCAST paper §3).
 //
-// Cross-check (STYLE.md): at steady state the carriage rig must reproduce the quasi-static
-// single wheel (MODEL.md §3), since the slider leaves the load free to find F_z = W and the
+// Cross-check: at steady state the carriage rig must reproduce the quasi-static
+// single wheel (docs/model.md §3), since the slider leaves the load free to find F_z = W and the
 // carriage and motor impose the slip. Plus: vertical balance, the direction of DP in skid and
 // of F_y with slip angle, determinism (twice, and on two threads at once), rejected input,
-// and the recorded failures (no equilibrium, sinkage beyond the axle).
+// the recorded failures (no equilibrium, sinkage beyond the axle) and the stop predicate.
 #include <gtest/gtest.h>
 
 #include <bit>
@@ -20,6 +20,7 @@
 #include <string>
 #include <thread>
 
+#include "engine/rig/constants.hpp"
 #include "engine/rig/ode_runtime.hpp"
 #include "engine/rig/single_wheel_rig.hpp"
 #include "engine/terramechanics/constants.hpp"
@@ -362,6 +363,31 @@ TEST(SingleWheelRig, UndampedDropPastTheAxleIsRecordedNotThrown) {
   EXPECT_NE(dyn.message.find("t = "), std::string::npos) << dyn.message;
   EXPECT_GT(dyn.steps, 0);
   EXPECT_LT(dyn.simulated_time_s, settings.settle_time_s);
+}
+
+// The caller's stop predicate (a wall-clock limit in the studies) is asked every
+// kStopCheckSteps steps; true ends the run at once with status stopped and the time reached,
+// and a predicate that never says stop leaves the result bit-identical.
+TEST(SingleWheelRig, StopPredicateEndsTheRunWhereItSaysStop) {
+  const RigCase rig = table4_sand();
+  int calls = 0;
+  const DynamicRigResult stopped =
+      run_single_wheel_rig(rig.wheel, rig.soil, {}, 0.2, 0.0, rig.vertical_load_N,
+                           tm::SoilMemory{}, default_rule(), {}, [&calls] { return ++calls == 3; });
+  EXPECT_EQ(stopped.status, RigStatus::stopped) << stopped.message;
+  EXPECT_EQ(calls, 3);
+  EXPECT_EQ(stopped.steps, 2 * kStopCheckSteps);  // asked at steps 0, 64 and 128
+  EXPECT_DOUBLE_EQ(stopped.simulated_time_s, 2.0 * kStopCheckSteps * DynamicRigSettings{}.time_step_s);
+  EXPECT_NE(stopped.message.find("stopped by the caller"), std::string::npos) << stopped.message;
+
+  const DynamicRigResult plain = run(rig, 0.2);
+  const DynamicRigResult asked = run_single_wheel_rig(rig.wheel, rig.soil, {}, 0.2, 0.0,
+                                                      rig.vertical_load_N, tm::SoilMemory{},
+                                                      default_rule(), {}, [] { return false; });
+  ASSERT_EQ(plain.status, RigStatus::ok) << plain.message;
+  ASSERT_EQ(asked.status, RigStatus::ok) << asked.message;
+  EXPECT_EQ(bits(asked.mean.drawbar_pull_N), bits(plain.mean.drawbar_pull_N));
+  EXPECT_EQ(bits(asked.mean_sinkage_m), bits(plain.mean_sinkage_m));
 }
 
 }  // namespace

@@ -198,5 +198,42 @@ TEST(RoverStudies, BadInputsGivePointersAndResolvedParsesBack) {
   }
 }
 
+TEST(RoverStudies, OnlyCrossHillHasASlopeColumn) {
+  // max_slope searches the slope and obstacle, traverse, point_turn run on the level: a
+  // slope_deg column would be a constant 0 there.
+  for (const char* type : {"max_slope", "obstacle", "traverse", "point_turn", "cross_hill"}) {
+    SCOPED_TRACE(type);
+    Json doc = base(type);
+    if (std::string(type) == "point_turn") doc.erase("drive");
+    if (std::string(type) == "obstacle") doc["duration_s"] = 25.0;
+    if (std::string(type) == "cross_hill") {
+      doc["slope_deg"] = Json::array({5.0, 7.5});
+      doc["effects"] = {{"lateral", Json::object()}};
+    }
+    const auto study = parse_study(doc, "test.json");
+    const bool sloped = std::string(type) == "cross_hill";
+    std::vector<std::string> parameters;
+    for (const ColumnInfo& c : study->parameter_columns()) parameters.push_back(c.name);
+    const std::vector<std::string> level = {"heading_deg", "rim_speed_m_s", "duration_s"};
+    std::vector<std::string> expected = level;
+    if (sloped) expected.insert(expected.begin(), "slope_deg");
+    EXPECT_EQ(parameters, expected);
+    bool csv_slope = false;
+    for (const CsvColumn& c : study->csv_columns()) {
+      csv_slope = csv_slope || c.header == "slope_deg";
+      if (c.source == CsvColumn::Source::parameter) {
+        EXPECT_LT(c.index, parameters.size());
+      }
+    }
+    EXPECT_EQ(csv_slope, sloped);
+    const std::size_t last = study->case_count() - 1;
+    ASSERT_EQ(study->case_parameters(last).size(), parameters.size());
+    if (sloped) {
+      EXPECT_EQ(study->case_parameters(last)[0], 7.5);
+    }
+    EXPECT_EQ(study->case_parameters(last)[sloped ? 3 : 2], doc["duration_s"].get<double>());
+  }
+}
+
 }  // namespace
 }  // namespace roverlab::studies
