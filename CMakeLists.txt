@@ -1,4 +1,4 @@
-# roverlab — one project, one target per module (see docs/DESIGN.md in the design pack).
+# roverlab — one project, one target per module (see docs/architecture.md).
 cmake_minimum_required(VERSION 3.25)
 project(roverlab VERSION 0.1.0 LANGUAGES C CXX)
 
@@ -37,14 +37,16 @@ if(NOT TARGET roverlab_hdf5)
   target_compile_definitions(roverlab_hdf5 INTERFACE ${HDF5_C_DEFINITIONS} ${HDF5_DEFINITIONS})
 endif()
 
-# git revision for provenance (best effort; "unknown" outside a checkout)
-execute_process(COMMAND git rev-parse --short=12 HEAD
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE ROVERLAB_GIT_REVISION
-  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _git_rc)
-if(NOT _git_rc EQUAL 0 OR ROVERLAB_GIT_REVISION STREQUAL "")
-  set(ROVERLAB_GIT_REVISION "unknown")
-endif()
-configure_file(cmake/version.hpp.in ${CMAKE_BINARY_DIR}/generated/roverlab/version.hpp @ONLY)
+# git revision for provenance (best effort; "unknown" outside a checkout), read at every build
+# by cmake/git_revision.cmake: the header changes only when the revision does, so only its
+# includers (app/) recompile, and only after a new commit.
+set(ROVERLAB_VERSION_HEADER ${CMAKE_BINARY_DIR}/generated/roverlab/version.hpp)
+set(ROVERLAB_VERSION_COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR}
+  -DTEMPLATE=${CMAKE_SOURCE_DIR}/cmake/version.hpp.in -DOUTPUT=${ROVERLAB_VERSION_HEADER}
+  -DPROJECT_VERSION=${PROJECT_VERSION} -P ${CMAKE_SOURCE_DIR}/cmake/git_revision.cmake)
+execute_process(COMMAND ${ROVERLAB_VERSION_COMMAND})  # the header exists before the first build
+add_custom_target(roverlab_version COMMAND ${ROVERLAB_VERSION_COMMAND}
+  BYPRODUCTS ${ROVERLAB_VERSION_HEADER} COMMENT "Reading the git revision" VERBATIM)
 
 # --- modules (dependencies point one way: app -> sweep/optimize -> studies -> engine) --------
 add_subdirectory(common)
