@@ -229,7 +229,7 @@ TEST(RoverStudies, OnlyCrossHillHasASlopeColumn) {
     const std::size_t last = study->case_count() - 1;
     ASSERT_EQ(study->case_parameters(last).size(), parameters.size());
     if (sloped) {
-      EXPECT_EQ(study->case_parameters(last)[0], 7.5);
+      EXPECT_DOUBLE_EQ(study->case_parameters(last)[0], 7.5);  // via radians
     }
     EXPECT_EQ(study->case_parameters(last)[sloped ? 3 : 2], doc["duration_s"].get<double>());
   }
