@@ -210,6 +210,7 @@ std::string_view to_string(RigStatus status) {
     case RigStatus::sinkage_beyond_axle: return "sinkage_beyond_axle";
     case RigStatus::no_equilibrium: return "no_equilibrium";
     case RigStatus::ode_error: return "ode_error";
+    case RigStatus::stopped: return "stopped";
   }
   return "unknown";
 }
@@ -255,7 +256,8 @@ DynamicRigResult run_single_wheel_rig(const tm::WheelGeometry& wheel,
                                       double slip_angle_rad, double vertical_load_N,
                                       const tm::SoilMemory& memory,
                                       const tm::GaussLegendreRule& rule,
-                                      const DynamicRigSettings& settings) {
+                                      const DynamicRigSettings& settings,
+                                      const StopPredicate& stop) {
   check_arguments(wheel, commanded_slip, slip_angle_rad, vertical_load_N, settings);
   ensure_ode_initialised();
   ensure_ode_thread_data();
@@ -384,6 +386,10 @@ DynamicRigResult run_single_wheel_rig(const tm::WheelGeometry& wheel,
                      step, dt);
     }
     if (step == total_steps) break;
+    if (stop && step % kStopCheckSteps == 0 && stop()) {
+      return failure(RigStatus::stopped, "stopped by the caller" + where("wheel", step, dt), step,
+                     dt);
+    }
 
     // Wheel frame from the hinge: y along the axle, z up (the surface normal), x = y × z.
     dVector3 axle_raw;

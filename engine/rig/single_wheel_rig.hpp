@@ -23,6 +23,7 @@
 //  is the plane z = 0 (for a rut, the current surface; its history is in SoilMemory).
 #pragma once
 
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -81,9 +82,15 @@ enum class RigStatus {
   no_equilibrium,
   /// dWorldStep reported a failure (ODE could not allocate its step memory).
   ode_error,
+  /// The caller's stop predicate returned true (a wall-clock limit of the case).
+  stopped,
 };
 
 [[nodiscard]] std::string_view to_string(RigStatus status);
+
+/// Asked every kStopCheckSteps steps (engine/rig/constants.hpp) whether to stop the run (the
+/// study's wall-clock limit; the rig itself never reads a clock). Empty: never stop.
+using StopPredicate = std::function<bool()>;
 
 /// The averaged outcome of one run (paper §3.3 steady-state means).
 struct DynamicRigResult {
@@ -139,11 +146,14 @@ struct DynamicRigResult {
 /// @param vertical_load_N load W [N] carried by the wheel, > wheel_mass g
 /// @param memory         the rut under the wheel (multipass), virgin soil by default
 /// @param rule           quadrature of the wheel–soil law
+/// @param stop           asked every kStopCheckSteps steps; true ends the run with status
+///                       stopped and the simulated time reached (empty: never)
 /// @throws std::invalid_argument for bad arguments or settings (every problem listed).
 [[nodiscard]] DynamicRigResult run_single_wheel_rig(
     const terramechanics::WheelGeometry& wheel, const terramechanics::SoilParameters& soil,
     const terramechanics::EffectSet& effects, double commanded_slip, double slip_angle_rad,
     double vertical_load_N, const terramechanics::SoilMemory& memory,
-    const terramechanics::GaussLegendreRule& rule, const DynamicRigSettings& settings);
+    const terramechanics::GaussLegendreRule& rule, const DynamicRigSettings& settings,
+    const StopPredicate& stop = {});
 
 }  // namespace roverlab::rig
