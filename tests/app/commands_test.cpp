@@ -299,9 +299,8 @@ TEST(ShardAndMerge, MergedShardsEqualASingleRun) {
 }
 
 TEST(ShardAndMerge, CorruptShardIsExit3NamingItAndNothingIsMerged) {
-  std::string pattern = temp_path("roverlab_corrupt_merge_XXXXXX").string();
-  ASSERT_NE(mkdtemp(pattern.data()), nullptr);
-  const fs::path dir = pattern;
+  const test::ScratchDir scratch;
+  const fs::path& dir = scratch.path();
   std::vector<std::string> shards;
   for (int k = 1; k <= 2; ++k) {
     shards.push_back((dir / ("shard_" + std::to_string(k) + ".h5")).string());
@@ -330,7 +329,6 @@ TEST(ShardAndMerge, CorruptShardIsExit3NamingItAndNothingIsMerged) {
   EXPECT_NE(err.str().find(shards[1]), std::string::npos) << err.str();
   EXPECT_NE(err.str().find("corrupt"), std::string::npos) << err.str();
   EXPECT_FALSE(fs::exists(merged));
-  fs::remove_all(dir);
 }
 
 TEST(ShardAndMerge, ShardArgumentIsValidated) {
@@ -464,9 +462,8 @@ namespace {
 // A journal line edited into another well-formed record is refused by --resume: exit 3, naming
 // the journal and the line, saying to delete the journal (the run does not start).
 TEST(CrashSafety, EditedJournalLineIsRefusedOnResume) {
-  std::string pattern = temp_path("roverlab_edited_journal_XXXXXX").string();
-  ASSERT_NE(mkdtemp(pattern.data()), nullptr);
-  const fs::path dir = pattern;
+  const test::ScratchDir scratch;
+  const fs::path& dir = scratch.path();
   const fs::path output = dir / "out.h5";
   const fs::path journal = dir / "out.h5.journal";
   {
@@ -494,7 +491,6 @@ TEST(CrashSafety, EditedJournalLineIsRefusedOnResume) {
   EXPECT_NE(err.str().find("corrupt at line 3"), std::string::npos) << err.str();
   EXPECT_NE(err.str().find("delete the journal to start over"), std::string::npos) << err.str();
   EXPECT_FALSE(fs::exists(output));
-  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "results_schema/results_file.hpp"
+#include "tests/support/scratch_dir.hpp"
 
 extern char** environ;
 
@@ -110,13 +111,7 @@ long peak_rss_of_merge(const fs::path& output, const std::vector<fs::path>& shar
 
 class MergeMemory : public ::testing::Test {
  protected:
-  void SetUp() override {
-    std::string pattern = (fs::temp_directory_path() / "roverlab_merge_memory_XXXXXX").string();
-    ASSERT_NE(mkdtemp(pattern.data()), nullptr);
-    directory_ = pattern;
-  }
-  void TearDown() override { fs::remove_all(directory_); }
-  fs::path output(const std::string& name) const { return directory_ / name; }
+  fs::path output(const std::string& name) const { return scratch_.path() / name; }
 
   // Writes two shards of `cases_per_shard` cases each (even and odd ids), `prefix`0.h5 and
   // `prefix`1.h5; returns the bytes of their cases' content.
@@ -136,7 +131,7 @@ class MergeMemory : public ::testing::Test {
   }
 
  private:
-  fs::path directory_;
+  test::ScratchDir scratch_;
 };
 
 TEST_F(MergeMemory, PeakMemoryOfAMergeStaysWellBelowTheDataMerged) {

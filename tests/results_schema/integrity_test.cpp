@@ -23,6 +23,7 @@
 
 #include "results_schema/merge.hpp"
 #include "results_schema/results_file.hpp"
+#include "tests/support/scratch_dir.hpp"
 
 namespace roverlab::results {
 namespace {
@@ -142,16 +143,10 @@ int wait_status_of_child(const std::function<void()>& body, const std::string& e
 
 class IntegrityTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    std::string pattern = (fs::temp_directory_path() / "roverlab_integrity_test_XXXXXX").string();
-    ASSERT_NE(mkdtemp(pattern.data()), nullptr);
-    directory_ = pattern;
-  }
-  void TearDown() override { fs::remove_all(directory_); }
-  fs::path output(const std::string& name) const { return directory_ / name; }
+  fs::path output(const std::string& name) const { return scratch_.path() / name; }
 
  private:
-  fs::path directory_;
+  test::ScratchDir scratch_;
 };
 
 // --- format -------------------------------------------------------------------------------

@@ -4,7 +4,6 @@
 // very different lengths so that blocks end on row and on sample limits, gives exactly the
 // cases of the unsharded file.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <bit>
@@ -17,6 +16,7 @@
 
 #include "results_schema/merge.hpp"
 #include "results_schema/results_file.hpp"
+#include "tests/support/scratch_dir.hpp"
 
 namespace roverlab::results {
 namespace {
@@ -111,18 +111,14 @@ void expect_same_cases(const std::vector<CaseRecord>& expected,
 class MergeTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    std::string pattern = (fs::temp_directory_path() / "roverlab_merge_test_XXXXXX").string();
-    ASSERT_NE(mkdtemp(pattern.data()), nullptr);
-    directory_ = pattern;
     std::vector<std::int64_t> all;
     for (std::int64_t id = 0; id < kCaseCount; ++id) all.push_back(id);
     write_cases(output("whole.h5"), all);
   }
-  void TearDown() override { fs::remove_all(directory_); }
-  fs::path output(const std::string& name) const { return directory_ / name; }
+  fs::path output(const std::string& name) const { return scratch_.path() / name; }
 
  private:
-  fs::path directory_;
+  test::ScratchDir scratch_;
 };
 
 TEST_F(MergeTest, ReaderBlocksHoldExactlyTheRowsOfReadResults) {
