@@ -273,6 +273,8 @@ TEST(RoverStudies, GrouserEffectNoteNamesTheSmoothWheels) {
   EXPECT_NE(note.find("wheel " + chassis.wheels.front().name + " has no grousers"),
             std::string::npos)
       << note;
+}
+
 TEST(RoverStudies, OnlyCrossHillHasASlopeColumn) {
   // max_slope searches the slope and obstacle, traverse, point_turn run on the level: a
   // slope_deg column would be a constant 0 there.
