@@ -12,6 +12,8 @@ namespace {
 
 // Longest dump of a found value shown in an error message [characters].
 constexpr std::size_t kMaxValueDump = 60;
+// Deepest nesting of arrays and objects shown in that dump; deeper ones print as [...] / {...}.
+constexpr int kMaxValueDumpDepth = 8;
 
 std::string unit_suffix(std::string_view unit) {
   return unit.empty() ? std::string() : " [" + std::string(unit) + "]";
@@ -47,8 +49,38 @@ std::string format_number(double value) {
   return std::string(buffer, result.ptr);
 }
 
+namespace {
+
+// Appends the compact dump of `value` (nlohmann's dump() form) to `out`, stopping once `out`
+// is longer than kMaxValueDump and printing containers below kMaxValueDumpDepth as [...] /
+// {...}: the recursion is bounded by both, whatever the document's size or depth.
+void append_bounded_dump(const Json& value, int depth, std::string& out) {
+  if (out.size() > kMaxValueDump) return;
+  const bool array = value.is_array();
+  if (!array && !value.is_object()) {
+    out += value.dump();  // a scalar: no recursion
+    return;
+  }
+  if (depth >= kMaxValueDumpDepth && !value.empty()) {
+    out += array ? "[...]" : "{...}";
+    return;
+  }
+  out += array ? '[' : '{';
+  bool first = true;
+  for (auto it = value.begin(); it != value.end() && out.size() <= kMaxValueDump; ++it) {
+    if (!first) out += ',';
+    first = false;
+    if (!array) out += Json(it.key()).dump() + ':';
+    append_bounded_dump(*it, depth + 1, out);
+  }
+  out += array ? ']' : '}';
+}
+
+}  // namespace
+
 std::string describe_value(const Json& value) {
-  std::string dump = value.dump();
+  std::string dump;
+  append_bounded_dump(value, 0, dump);
   if (dump.size() > kMaxValueDump) dump = dump.substr(0, kMaxValueDump) + "...";
   switch (value.type()) {
     case Json::value_t::null: return "null";
@@ -127,9 +159,42 @@ class DuplicateKeyFinder {
   std::vector<std::string> duplicates_;
 };
 
+// Byte offset of the first '[' or '{' (outside strings) that opens a level deeper than
+// kMaxJsonNestingDepth, or npos. A linear scan: syntax errors are left to the parser.
+std::size_t find_excess_nesting(std::string_view text) {
+  int depth = 0;
+  bool in_string = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\') {
+        ++i;  // the escaped character cannot end the string
+      } else if (c == '"') {
+        in_string = false;
+      }
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > kMaxJsonNestingDepth) return i;
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return std::string_view::npos;
+}
+
 }  // namespace
 
 Json parse_json_text(std::string_view text, const std::string& file) {
+  if (const std::size_t offset = find_excess_nesting(text); offset != std::string_view::npos) {
+    const auto [line, column] = line_and_column(text, offset);
+    ErrorSink sink(file);
+    sink.add("", "arrays and objects nested at most " + std::to_string(kMaxJsonNestingDepth) +
+                     " levels deep",
+             "level " + std::to_string(kMaxJsonNestingDepth + 1) + " opened at line " +
+                 std::to_string(line) + ", column " + std::to_string(column));
+    sink.throw_if_any();
+  }
   try {
     DuplicateKeyFinder finder;
     Json document = Json::parse(text, std::ref(finder));

@@ -45,7 +45,15 @@ struct Range {
 [[nodiscard]] std::string format_number(double value);
 /// Line and column (1-based) of a byte offset in a text.
 [[nodiscard]] std::pair<int, int> line_and_column(std::string_view text, std::size_t offset);
-/// Parses JSON text; a syntax error becomes an InputError with line and column.
+/// Deepest nesting of arrays and objects accepted in an input file [levels]. The deepest
+/// shipped input nests 8 levels; nlohmann::json parses iteratively but dumps, copies and
+/// compares recursively, so a document of 60 000 nested arrays would overflow the stack in the
+/// first error message or resolved dump. 100 leaves ample room for real inputs.
+inline constexpr int kMaxJsonNestingDepth = 100;
+
+/// Parses JSON text; a syntax error becomes an InputError with line and column, and so does
+/// nesting deeper than kMaxJsonNestingDepth (checked before parsing, at the first bracket
+/// beyond the limit).
 [[nodiscard]] Json parse_json_text(std::string_view text, const std::string& file);
 
 /// Reads the members of one JSON object into struct fields. Absent optional members keep the
