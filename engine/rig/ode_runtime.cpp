@@ -4,6 +4,9 @@
 #include <ode/ode.h>
 #include <ode/threading_impl.h>
 
+#include <cstdarg>
+#include <cstdio>
+#include <exception>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -21,6 +24,23 @@ namespace {
 // run exactly once per process.
 std::once_flag ode_init_once;  // NOLINT(cppcoreguidelines-avoid-non-const-global-variables)
 
+// Longest ODE message kept in an OdeError [characters] (ODE's own are below 200).
+constexpr std::size_t kOdeMessageCapacity = 512;
+
+// The handlers of dError and dDebug: ODE calls abort() when they return, so they never do.
+[[noreturn]] void throw_ode_error(const char* kind, int number, const char* format,
+                                  va_list arguments) {
+  char text[kOdeMessageCapacity];
+  std::vsnprintf(text, sizeof text, format, arguments);
+  throw OdeError(std::string("ODE ") + kind + " " + std::to_string(number) + ": " + text);
+}
+void on_ode_error(int number, const char* format, va_list arguments) {
+  throw_ode_error("error", number, format, arguments);
+}
+void on_ode_debug(int number, const char* format, va_list arguments) {
+  throw_ode_error("internal error", number, format, arguments);
+}
+
 }  // namespace
 
 void ensure_ode_initialised() {
@@ -31,6 +51,10 @@ void ensure_ode_initialised() {
           "ODE: the linked libode is not the double-precision build (configuration: " +
           std::string(dGetConfiguration()) + ")");
     }
+    // dMessage (warnings such as an LCP that ended early) returns to ODE and does not abort:
+    // its default handler, a line on stderr, stays.
+    dSetErrorHandler(on_ode_error);
+    dSetDebugHandler(on_ode_debug);
   });
 }
 
@@ -41,7 +65,7 @@ void ensure_ode_thread_data() {
   }
 }
 
-OdeWorld::OdeWorld() {
+OdeWorld::OdeWorld() : uncaught_at_creation_(std::uncaught_exceptions()) {
   threading_ = dThreadingAllocateSelfThreadedImplementation();
   if (threading_ == nullptr) {
     throw std::runtime_error("ODE: dThreadingAllocateSelfThreadedImplementation failed");
@@ -54,21 +78,30 @@ OdeWorld::OdeWorld() {
 OdeWorld::~OdeWorld() { reset(); }
 
 // The world first (it may free step resources through its threading implementation), then
-// the implementation, which no object uses any more (dThreadingFreeImplementation's rule).
+// the implementation, which no object uses any more (dThreadingFreeImplementation's rule). While
+// an exception unwinds (an OdeError from inside dWorldStep), the implementation is left
+// allocated: see ~OdeWorld in ode_runtime.hpp.
 void OdeWorld::reset() noexcept {
   if (world_ != nullptr) dWorldDestroy(std::exchange(world_, nullptr));
-  if (threading_ != nullptr) dThreadingFreeImplementation(std::exchange(threading_, nullptr));
+  if (threading_ == nullptr) return;
+  if (std::uncaught_exceptions() > uncaught_at_creation_) {
+    threading_ = nullptr;
+    return;
+  }
+  dThreadingFreeImplementation(std::exchange(threading_, nullptr));
 }
 
 OdeWorld::OdeWorld(OdeWorld&& other) noexcept
     : world_(std::exchange(other.world_, nullptr)),
-      threading_(std::exchange(other.threading_, nullptr)) {}
+      threading_(std::exchange(other.threading_, nullptr)),
+      uncaught_at_creation_(other.uncaught_at_creation_) {}
 
 OdeWorld& OdeWorld::operator=(OdeWorld&& other) noexcept {
   if (this != &other) {
     reset();
     world_ = std::exchange(other.world_, nullptr);
     threading_ = std::exchange(other.threading_, nullptr);
+    uncaught_at_creation_ = other.uncaught_at_creation_;
   }
   return *this;
 }

@@ -14,13 +14,27 @@
 // names ODE's opaque structs directly.
 #pragma once
 
+#include <stdexcept>
+
 struct dxWorld;                   // ODE's opaque world: dWorldID is `dxWorld*` (ode/common.h)
 struct dxThreadingImplementation;  // dThreadingImplementationID (ode/threading.h)
 
 namespace roverlab::rig {
 
+/// An error ODE reported through dError or dDebug (an internal assertion such as
+/// "!bSafeNormalize4Fault" on a degenerate state, or a usage error such as a non-positive mass).
+/// ODE's own handlers print and call abort(); the handlers ensure_ode_initialised() installs
+/// throw this instead, so the error unwinds out of the ODE call (libode is C++ built with unwind
+/// tables; tests/engine/rig/ode_runtime_test.cpp checks it) and fails the case that made it.
+/// Catch it outside the scope of the OdeWorld it came from (see ~OdeWorld).
+class OdeError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 /// Initialises ODE for the process: dInitODE2(0) exactly once, however many threads call it
-/// and however often. Thread-safe.
+/// and however often, and installs the error and debug handlers that throw OdeError.
+/// Thread-safe.
 ///
 /// The std::once_flag behind it is the one piece of process-wide state in roverlab_rig. ODE
 /// requires it: dInitODE2 sets up library-global tables and must run once, before any thread
@@ -44,7 +58,11 @@ void ensure_ode_thread_data();
 /// Owning, move-only handle of one ODE world and of the world's own self-threaded stepping
 /// implementation (see the banner: required for worlds stepped in parallel). Destroying it
 /// destroys every body and every joint created in the world outside a joint group
-/// (dWorldDestroy), then the threading implementation.
+/// (dWorldDestroy), then the threading implementation — unless an exception is unwinding
+/// through the destructor (an OdeError thrown inside dWorldStep): the step's job list is then
+/// left unfinished, and freeing the implementation would fail ODE's assertion
+/// "m_job_list == NULL" inside a destructor (std::terminate). In that case the world is
+/// destroyed and the implementation (about 66 kB) is deliberately not freed.
 /// Create it on a thread that has called ensure_ode_thread_data(); use it on one thread at a
 /// time.
 class OdeWorld {
@@ -67,6 +85,9 @@ class OdeWorld {
 
   dxWorld* world_ = nullptr;
   dxThreadingImplementation* threading_ = nullptr;
+  /// std::uncaught_exceptions() when the world was created: more at destruction means the
+  /// destructor runs during unwinding.
+  int uncaught_at_creation_ = 0;
 };
 
 }  // namespace roverlab::rig

@@ -216,35 +216,39 @@ std::string_view to_string(RigStatus status) {
 
 std::vector<std::string> DynamicRigSettings::validate() const {
   std::vector<std::string> errors;
-  if (!(time_step_s > 0.0) || !std::isfinite(time_step_s)) {
-    errors.push_back("time_step_s: expected a finite step > 0 s, found " + text(time_step_s));
+  auto in_range = [](double value, double lo, double hi) { return value >= lo && value <= hi; };
+  if (!in_range(time_step_s, kMinTimeStep_s, kMaxTimeStep_s)) {
+    errors.push_back("time_step_s: expected a step in [" + text(kMinTimeStep_s) + ", " +
+                     text(kMaxTimeStep_s) + "] s, found " + text(time_step_s));
     return errors;  // the step counts below need a valid step
   }
-  if (!(settle_time_s >= 0.0) || !std::isfinite(settle_time_s)) {
-    errors.push_back("settle_time_s: expected a finite duration >= 0 s, found " +
-                     text(settle_time_s));
+  if (!in_range(settle_time_s, 0.0, kMaxPhaseDuration_s)) {
+    errors.push_back("settle_time_s: expected a duration in [0, " + text(kMaxPhaseDuration_s) +
+                     "] s, found " + text(settle_time_s));
   }
-  if (!(average_time_s >= time_step_s) || !std::isfinite(average_time_s)) {
-    errors.push_back("average_time_s: expected a finite duration >= time_step_s (" +
-                     text(time_step_s) + " s), found " + text(average_time_s));
+  if (!in_range(average_time_s, time_step_s, kMaxPhaseDuration_s)) {
+    errors.push_back("average_time_s: expected a duration in [time_step_s (" + text(time_step_s) +
+                     " s), " + text(kMaxPhaseDuration_s) + "] s, found " + text(average_time_s));
   }
   // Step counts in double first: lround of a count beyond long's range is unspecified.
   const double step_count = settle_time_s / time_step_s + average_time_s / time_step_s;
-  if (errors.empty() && !(step_count <= static_cast<double>(INT_MAX))) {
-    errors.push_back("settle_time_s + average_time_s: expected at most " + text(long{INT_MAX}) +
+  if (errors.empty() && !(step_count <= kMaxSteps)) {
+    errors.push_back("settle_time_s + average_time_s: expected at most " + text(kMaxSteps) +
                      " steps of time_step_s (" + text(time_step_s) + " s), found " +
                      text(step_count));
   }
-  if (!(carriage_speed_m_s > 0.0) || !std::isfinite(carriage_speed_m_s)) {
-    errors.push_back("carriage_speed_m_s: expected a finite speed > 0 m/s, found " +
+  if (!in_range(carriage_speed_m_s, kMinCarriageSpeed_m_s, kMaxCarriageSpeed_m_s)) {
+    errors.push_back("carriage_speed_m_s: expected a speed in [" + text(kMinCarriageSpeed_m_s) +
+                     ", " + text(kMaxCarriageSpeed_m_s) + "] m/s, found " +
                      text(carriage_speed_m_s));
   }
-  if (!(wheel_mass_kg > 0.0) || !std::isfinite(wheel_mass_kg)) {
-    errors.push_back("wheel_mass_kg: expected a finite mass > 0 kg, found " + text(wheel_mass_kg));
+  if (!in_range(wheel_mass_kg, kMinWheelMass_kg, kMaxWheelMass_kg)) {
+    errors.push_back("wheel_mass_kg: expected a mass in [" + text(kMinWheelMass_kg) + ", " +
+                     text(kMaxWheelMass_kg) + "] kg, found " + text(wheel_mass_kg));
   }
-  if (!(damping_ratio >= 0.0) || !std::isfinite(damping_ratio)) {
-    errors.push_back("damping_ratio: expected a finite fraction of critical >= 0, found " +
-                     text(damping_ratio));
+  if (!in_range(damping_ratio, 0.0, kMaxDampingRatio)) {
+    errors.push_back("damping_ratio: expected a fraction of critical in [0, " +
+                     text(kMaxDampingRatio) + "], found " + text(damping_ratio));
   }
   return errors;
 }
@@ -431,7 +435,14 @@ DynamicRigResult run_single_wheel_rig(const tm::WheelGeometry& wheel,
     // Vertical carriage damper on the mount, on the slider's relative vertical velocity.
     const double slider_rate_m_s =
         dBodyGetLinearVel(mount)[2] - dBodyGetLinearVel(carriage)[2];
-    dBodyAddForce(mount, 0.0, 0.0, -damper_Ns_m * slider_rate_m_s);
+    const double damper_force_N = -damper_Ns_m * slider_rate_m_s;
+    if (!std::isfinite(damper_force_N)) {
+      return failure(RigStatus::nonfinite_state,
+                     "non-finite damper force (" + text(damper_force_N) + " N)" +
+                         where("mount", step, dt),
+                     step, dt);
+    }
+    dBodyAddForce(mount, 0.0, 0.0, damper_force_N);
 
     if (dWorldStep(w, dt) == 0) {
       return failure(RigStatus::ode_error,

@@ -35,7 +35,8 @@
 
 namespace roverlab::rig {
 
-/// Settings of one dynamic testbed run. Defaults reproduce the testbed procedure.
+/// Settings of one dynamic testbed run. Defaults reproduce the testbed procedure; the admissible
+/// range of each field, with its reason, is in engine/rig/constants.hpp.
 struct DynamicRigSettings {
   /// Fixed step of dWorldStep [s], > 0. dWorldStep (the exact Dantzig LCP), not QuickStep:
   /// QuickStep shuffles constraints with a process-wide random seed and is not reproducible
@@ -66,7 +67,8 @@ struct DynamicRigSettings {
   double damping_ratio = 1.0;
 
   /// Every problem with the settings, one message per bad field (name, expected range and
-  /// unit, value found); empty if valid. Durations are rounded to whole steps.
+  /// unit, value found); empty if valid. Durations are rounded to whole steps, at most
+  /// kMaxSteps of them in all.
   [[nodiscard]] std::vector<std::string> validate() const;
 };
 

@@ -5,6 +5,9 @@
 #include <limits>
 #include <numbers>
 
+#include "engine/rig/constants.hpp"
+#include "engine/rig/ode_runtime.hpp"
+#include "engine/terramechanics/constants.hpp"
 #include "engine/terramechanics/quasi_static.hpp"
 #include "engine/terramechanics/units.hpp"
 
@@ -21,14 +24,46 @@ using terramechanics::kDegPerRad;
 // Largest number of passes of one wheel over its rut; beyond this a sweep is the right tool.
 constexpr int kMaxPasses = 100;
 
+// The dynamic settings with the rig's own ranges (engine/rig/constants.hpp, reasons there);
+// the cross-field rules (average_time_s >= time_step_s, the step count, the wheel mass below
+// W/g) are checked by check_dynamic_settings.
 template <class Archive, class Settings>
 void dynamic_fields(Archive& a, Settings& d) {
-  a.number("time_step_s", d.time_step_s, Range{1e-6, 0.01, true, true}, "s");
-  a.number("settle_time_s", d.settle_time_s, Range::non_negative(), "s");
-  a.number("average_time_s", d.average_time_s, Range::positive(), "s");
-  a.number("carriage_speed_m_s", d.carriage_speed_m_s, Range::positive(), "m/s");
-  a.number("wheel_mass_kg", d.wheel_mass_kg, Range::positive(), "kg");
-  a.number("damping_ratio", d.damping_ratio, Range::non_negative(), "-");
+  a.number("time_step_s", d.time_step_s, Range::closed(rig::kMinTimeStep_s, rig::kMaxTimeStep_s),
+           "s");
+  a.number("settle_time_s", d.settle_time_s, Range::closed(0.0, rig::kMaxPhaseDuration_s), "s");
+  a.number("average_time_s", d.average_time_s,
+           Range{0.0, rig::kMaxPhaseDuration_s, false, true}, "s");
+  a.number("carriage_speed_m_s", d.carriage_speed_m_s,
+           Range::closed(rig::kMinCarriageSpeed_m_s, rig::kMaxCarriageSpeed_m_s), "m/s");
+  a.number("wheel_mass_kg", d.wheel_mass_kg,
+           Range::closed(rig::kMinWheelMass_kg, rig::kMaxWheelMass_kg), "kg");
+  a.number("damping_ratio", d.damping_ratio, Range::closed(0.0, rig::kMaxDampingRatio), "-");
+}
+
+// What run_single_wheel_rig checks beyond the single fields, reported with pointers.
+void check_dynamic_settings(const rig::DynamicRigSettings& d, double vertical_load_N,
+                            ErrorSink& sink) {
+  if (d.average_time_s < d.time_step_s) {
+    sink.add("/dynamic/average_time_s",
+             "a duration >= time_step_s (" + input::format_number(d.time_step_s) + " s)",
+             input::format_number(d.average_time_s));
+  }
+  const double steps = d.settle_time_s / d.time_step_s + d.average_time_s / d.time_step_s;
+  if (!(steps <= rig::kMaxSteps)) {
+    sink.add("/dynamic/settle_time_s",
+             "settle_time_s + average_time_s of at most " + input::format_number(rig::kMaxSteps) +
+                 " steps of time_step_s (" + input::format_number(d.time_step_s) + " s)",
+             input::format_number(steps) + " steps");
+  }
+  const double wheel_weight_N = d.wheel_mass_kg * tm::kStandardGravity_m_s2;
+  if (vertical_load_N > 0.0 && !(wheel_weight_N < vertical_load_N)) {
+    sink.add("/dynamic/wheel_mass_kg",
+             "a wheel lighter than the suspended mass W/g = " +
+                 input::format_number(vertical_load_N / tm::kStandardGravity_m_s2) +
+                 " kg (the wheel is part of it)",
+             input::format_number(d.wheel_mass_kg));
+  }
 }
 
 bool all_finite(const std::vector<double>& values, std::size_t count) {
@@ -122,6 +157,9 @@ SingleWheelSpec read_single_wheel_spec(const Json& document, const std::string& 
     FieldReader d(*dynamic, "/dynamic", sink);
     dynamic_fields(d, spec.dynamic);
     d.finish();
+  }
+  if (spec.mode == SingleWheelMode::dynamic) {
+    check_dynamic_settings(spec.dynamic, spec.vertical_load_N, sink);
   }
   reader.finish();
   check_soil_with_wheel(spec.soil, spec.wheel, spec.effects, "/soil", "/effects", sink);
@@ -260,6 +298,13 @@ CaseOutcome SingleWheelStudy::run_case(std::size_t i) const {
   const CaseIndex c = index(i);
   try {
     return spec_.mode == SingleWheelMode::dynamic ? run_dynamic(c) : run_quasi_static(c);
+  } catch (const rig::OdeError& error) {
+    // A degenerate state inside dWorldStep (ode_runtime.hpp): this case fails, the run goes on.
+    return failed(CaseStatus::failed_nonfinite,
+                  std::string(error.what()) + " (" +
+                      describe_point(spec_.slips[c.slip], spec_.slip_angles_rad[c.slip_angle],
+                                     c.pass) +
+                      ")");
   } catch (const std::exception& error) {
     return failed(CaseStatus::failed_internal, std::string("internal error: ") + error.what());
   }
