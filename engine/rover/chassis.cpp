@@ -12,7 +12,10 @@
 #include <numbers>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
+
+#include "engine/rover/constants.hpp"
 
 namespace roverlab::rover {
 namespace {
@@ -50,6 +53,28 @@ bool is_revolute(JointType type) {
   return type == JointType::passive_revolute || type == JointType::actuated_revolute;
 }
 
+using R = ChassisRanges;
+
+// One number against its physical range (constants.hpp ChassisRanges); reports it at `pointer`.
+bool check_range(ErrorSink& sink, const std::string& pointer, double value, double lo, double hi,
+                 const char* unit) {
+  const Range range = Range::closed(lo, hi);
+  if (range.contains(value)) return true;
+  sink.add(pointer, range.describe(unit), format_number(value));
+  return false;
+}
+// Each coordinate of a point within the chassis extent.
+bool check_point(ErrorSink& sink, const std::string& pointer, const Vec3& v) {
+  const double m = R::kMaxExtent_m;
+  const bool ok = std::abs(v.x) <= m && std::abs(v.y) <= m && std::abs(v.z) <= m;
+  if (!ok) {
+    sink.add(pointer, "a point with every coordinate in [-" + format_number(m) + ", " +
+                          format_number(m) + "] [m]",
+             text(v));
+  }
+  return ok;
+}
+
 // Leading principal minors of the symmetric tensor (Sylvester's criterion).
 bool positive_definite(const Inertia& i) {
   const double m1 = i.xx_kg_m2;
@@ -58,10 +83,6 @@ bool positive_definite(const Inertia& i) {
                     i.xy_kg_m2 * (i.xy_kg_m2 * i.zz_kg_m2 - i.yz_kg_m2 * i.xz_kg_m2) +
                     i.xz_kg_m2 * (i.xy_kg_m2 * i.yz_kg_m2 - i.yy_kg_m2 * i.xz_kg_m2);
   return m1 > 0.0 && m2 > 0.0 && m3 > 0.0;
-}
-bool finite(const Inertia& i) {
-  return std::isfinite(i.xx_kg_m2) && std::isfinite(i.yy_kg_m2) && std::isfinite(i.zz_kg_m2) &&
-         std::isfinite(i.xy_kg_m2) && std::isfinite(i.xz_kg_m2) && std::isfinite(i.yz_kg_m2);
 }
 
 // Name -> first index, reporting empty and duplicate names.
@@ -129,32 +150,26 @@ int ChassisSpec::joint_index(const std::string& joint_name) const {
 namespace {
 // A motor's parameters (chassis.hpp MotorSpec), each with its admissible range.
 void validate_motor(const MotorSpec& m, const std::string& p, ErrorSink& sink) {
-  auto positive = [&](const char* key, double value, const char* unit) {
-    if (!(value > 0.0) || !std::isfinite(value)) {
-      sink.add(p + "/" + key, std::string("a finite value > 0 [") + unit + "]", format_number(value));
-    }
-  };
-  positive("torque_constant_Nm_A", m.torque_constant_Nm_A, "N m/A");
-  positive("resistance_ohm", m.resistance_ohm, "ohm");
-  positive("voltage_limit_V", m.voltage_limit_V, "V");
-  positive("current_limit_A", m.current_limit_A, "A");
-  positive("speed_gain_Nms_rad", m.speed_gain_Nms_rad, "N m s/rad");
-  positive("position_gain_1_s", m.position_gain_1_s, "1/s");
-  positive("max_rate_rad_s", m.max_rate_rad_s, "rad/s");
-  if (!(m.gear_ratio >= 1.0) || !std::isfinite(m.gear_ratio)) {
-    sink.add(p + "/gear_ratio", "a finite gear ratio >= 1", format_number(m.gear_ratio));
-  }
-  if (!(m.gear_efficiency > 0.0 && m.gear_efficiency <= 1.0)) {
-    sink.add(p + "/gear_efficiency", "an efficiency in (0, 1]", format_number(m.gear_efficiency));
-  }
-  if (!(m.rotor_inertia_kg_m2 >= 0.0) || !std::isfinite(m.rotor_inertia_kg_m2)) {
-    sink.add(p + "/rotor_inertia_kg_m2", "a finite rotor inertia >= 0 [kg m^2]",
-             format_number(m.rotor_inertia_kg_m2));
-  }
-  if (!(m.speed_integral_gain_Nm_rad >= 0.0) || !std::isfinite(m.speed_integral_gain_Nm_rad)) {
-    sink.add(p + "/speed_integral_gain_Nm_rad", "a finite gain >= 0 [N m/rad]",
-             format_number(m.speed_integral_gain_Nm_rad));
-  }
+  check_range(sink, p + "/torque_constant_Nm_A", m.torque_constant_Nm_A,
+              R::kMinTorqueConstant_Nm_A, R::kMaxTorqueConstant_Nm_A, "N m/A");
+  check_range(sink, p + "/resistance_ohm", m.resistance_ohm, R::kMinResistance_ohm,
+              R::kMaxResistance_ohm, "ohm");
+  check_range(sink, p + "/voltage_limit_V", m.voltage_limit_V, R::kMinVoltage_V,
+              R::kMaxVoltage_V, "V");
+  check_range(sink, p + "/current_limit_A", m.current_limit_A, R::kMinCurrent_A,
+              R::kMaxCurrent_A, "A");
+  check_range(sink, p + "/gear_ratio", m.gear_ratio, 1.0, R::kMaxGearRatio, "-");
+  check_range(sink, p + "/gear_efficiency", m.gear_efficiency, R::kMinGearEfficiency, 1.0, "-");
+  check_range(sink, p + "/rotor_inertia_kg_m2", m.rotor_inertia_kg_m2, 0.0,
+              R::kMaxRotorInertia_kg_m2, "kg m^2");
+  check_range(sink, p + "/speed_gain_Nms_rad", m.speed_gain_Nms_rad, R::kMinSpeedGain_Nms_rad,
+              R::kMaxSpeedGain_Nms_rad, "N m s/rad");
+  check_range(sink, p + "/speed_integral_gain_Nm_rad", m.speed_integral_gain_Nm_rad, 0.0,
+              R::kMaxIntegralGain_Nm_rad, "N m/rad");
+  check_range(sink, p + "/position_gain_1_s", m.position_gain_1_s, R::kMinPositionGain_1_s,
+              R::kMaxPositionGain_1_s, "1/s");
+  check_range(sink, p + "/max_rate_rad_s", m.max_rate_rad_s, R::kMinRate_rad_s, R::kMaxRate_rad_s,
+              "rad/s");
 }
 }  // namespace
 
@@ -167,10 +182,21 @@ void ChassisSpec::validate_into(ErrorSink& sink, const std::string& base) const 
   for (std::size_t i = 0; i < bodies.size(); ++i) {
     const BodySpec& body = bodies[i];
     const std::string p = index_pointer(base, "bodies", i);
-    if (!(body.mass_kg > 0.0) || !std::isfinite(body.mass_kg)) {
-      sink.add(p + "/mass_kg", "a finite mass > 0 [kg]", format_number(body.mass_kg));
+    check_range(sink, p + "/mass_kg", body.mass_kg, R::kMinMass_kg, R::kMaxMass_kg, "kg");
+    const Inertia& tensor = body.inertia;
+    bool inertia_in_range = true;
+    for (const auto& [key, value, lo] :
+         {std::tuple<const char*, double, double>{"xx_kg_m2", tensor.xx_kg_m2, R::kMinInertia_kg_m2},
+          {"yy_kg_m2", tensor.yy_kg_m2, R::kMinInertia_kg_m2},
+          {"zz_kg_m2", tensor.zz_kg_m2, R::kMinInertia_kg_m2},
+          {"xy_kg_m2", tensor.xy_kg_m2, -R::kMaxInertia_kg_m2},
+          {"xz_kg_m2", tensor.xz_kg_m2, -R::kMaxInertia_kg_m2},
+          {"yz_kg_m2", tensor.yz_kg_m2, -R::kMaxInertia_kg_m2}}) {
+      inertia_in_range = check_range(sink, p + "/inertia/" + key, value, lo,
+                                     R::kMaxInertia_kg_m2, "kg m^2") &&
+                         inertia_in_range;
     }
-    if (!finite(body.inertia) || !positive_definite(body.inertia)) {
+    if (inertia_in_range && !positive_definite(body.inertia)) {
       const Inertia& t = body.inertia;
       sink.add(p + "/inertia",
                "a positive-definite inertia tensor about the COM [kg m^2] (leading minors > 0)",
@@ -178,10 +204,8 @@ void ChassisSpec::validate_into(ErrorSink& sink, const std::string& base) const 
                    ", zz " + format_number(t.zz_kg_m2) + ", xy " + format_number(t.xy_kg_m2) +
                    ", xz " + format_number(t.xz_kg_m2) + ", yz " + format_number(t.yz_kg_m2));
     }
-    if (!finite(body.com_m)) sink.add(p + "/com_m", "a finite vector [m]", text(body.com_m));
-    if (!finite(body.position_m)) {
-      sink.add(p + "/position_m", "a finite vector [m]", text(body.position_m));
-    }
+    check_point(sink, p + "/com_m", body.com_m);
+    check_point(sink, p + "/position_m", body.position_m);
     const Quaternion& q = body.orientation;
     const double q_norm = std::sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
     if (!(std::abs(q_norm - 1.0) <= kQuaternionNormTolerance)) {
@@ -226,42 +250,46 @@ void ChassisSpec::validate_into(ErrorSink& sink, const std::string& base) const 
       }
       continue;
     }
-    if (!finite(joint.anchor_m)) {
-      sink.add(p + "/anchor_m", "a finite point [m]", text(joint.anchor_m));
-    }
+    check_point(sink, p + "/anchor_m", joint.anchor_m);
     const double axis_length = norm(joint.axis);
-    if (!(axis_length > 0.0) || !std::isfinite(axis_length)) {
-      sink.add(p + "/axis", "a finite non-zero direction", text(joint.axis));
+    if (!(axis_length >= R::kMinAxisLength && axis_length <= R::kMaxAxisLength)) {
+      sink.add(p + "/axis",
+               "a direction of length in [" + format_number(R::kMinAxisLength) + ", " +
+                   format_number(R::kMaxAxisLength) + "]",
+               text(joint.axis));
     }
+    // Limits: the start pose (angle 0) inside, at most one turn; infinite = no stop.
     const JointLimits& limits = joint.limits;
-    if (std::isnan(limits.lower_rad) || limits.lower_rad > 0.0) {
+    const double lower_deg = limits.lower_rad * 180.0 / std::numbers::pi;
+    const double upper_deg = limits.upper_rad * 180.0 / std::numbers::pi;
+    if (!(lower_deg <= 0.0 && (lower_deg >= -R::kMaxLimit_deg || std::isinf(lower_deg)))) {
       sink.add(p + "/limits/lower_deg",
-               "a lower limit <= 0 deg (the start pose is angle 0 and must lie inside the limits)",
-               format_number(limits.lower_rad * 180.0 / std::numbers::pi) + " deg");
+               "a lower limit in [-" + format_number(R::kMaxLimit_deg) +
+                   ", 0] deg (the start pose is angle 0 and must lie inside the limits)",
+               format_number(lower_deg) + " deg");
     }
-    if (std::isnan(limits.upper_rad) || limits.upper_rad < 0.0) {
+    if (!(upper_deg >= 0.0 && (upper_deg <= R::kMaxLimit_deg || std::isinf(upper_deg)))) {
       sink.add(p + "/limits/upper_deg",
-               "an upper limit >= 0 deg (the start pose is angle 0 and must lie inside the limits)",
-               format_number(limits.upper_rad * 180.0 / std::numbers::pi) + " deg");
+               "an upper limit in [0, " + format_number(R::kMaxLimit_deg) +
+                   "] deg (the start pose is angle 0 and must lie inside the limits)",
+               format_number(upper_deg) + " deg");
     }
     if (joint.type == JointType::actuated_revolute) {
       if (joint.role == JointRole::none) {
         sink.add(p + "/role", "one of \"steering\" \"walking\" \"drive\" for an actuated joint",
                  "none");
       }
-      if (!(joint.max_torque_Nm > 0.0) || !std::isfinite(joint.max_torque_Nm)) {
-        sink.add(p + "/max_torque_Nm", "a finite motor torque limit > 0 [N m]",
-                 format_number(joint.max_torque_Nm));
+      const Range rating{0.0, R::kMaxJointTorque_Nm, false, true};
+      if (!rating.contains(joint.max_torque_Nm)) {
+        sink.add(p + "/max_torque_Nm", rating.describe("N m"), format_number(joint.max_torque_Nm));
       }
       validate_motor(joint.motor, p + "/motor", sink);
     } else {
       if (joint.role != JointRole::none) {
         sink.add(p + "/role", "no role for a passive joint", std::string(to_string(joint.role)));
       }
-      if (!(joint.friction_torque_Nm >= 0.0) || !std::isfinite(joint.friction_torque_Nm)) {
-        sink.add(p + "/friction_torque_Nm", "a finite friction torque >= 0 [N m]",
-                 format_number(joint.friction_torque_Nm));
-      }
+      check_range(sink, p + "/friction_torque_Nm", joint.friction_torque_Nm, 0.0,
+                  R::kMaxJointTorque_Nm, "N m");
     }
   }
 
@@ -291,26 +319,19 @@ void ChassisSpec::validate_into(ErrorSink& sink, const std::string& base) const 
     const std::string p = index_pointer(base, "wheels", i);
     const bool body_known = body_of.count(wheel.body) != 0;
     if (!body_known) sink.add(p + "/body", "the name of a body in /bodies", quoted(wheel.body));
-    const bool size_ok = wheel.radius_m > 0.0 && std::isfinite(wheel.radius_m) &&
-                         wheel.width_m > 0.0 && std::isfinite(wheel.width_m);
-    if (!(wheel.radius_m > 0.0) || !std::isfinite(wheel.radius_m)) {
-      sink.add(p + "/radius_m", "a finite rim radius > 0 [m]", format_number(wheel.radius_m));
-    }
-    if (!(wheel.width_m > 0.0) || !std::isfinite(wheel.width_m)) {
-      sink.add(p + "/width_m", "a finite rim width > 0 [m]", format_number(wheel.width_m));
-    }
-    if (wheel.grousers.count < 0) {
-      sink.add(p + "/grousers/count", "a whole number >= 0",
+    const bool radius_ok = check_range(sink, p + "/radius_m", wheel.radius_m,
+                                       R::kMinWheelSize_m, R::kMaxWheelSize_m, "m");
+    const bool width_ok = check_range(sink, p + "/width_m", wheel.width_m, R::kMinWheelSize_m,
+                                      R::kMaxWheelSize_m, "m");
+    const bool size_ok = radius_ok && width_ok;
+    if (wheel.grousers.count < 0 || wheel.grousers.count > R::kMaxGrouserCount) {
+      sink.add(p + "/grousers/count",
+               "a whole number in [0, " + std::to_string(R::kMaxGrouserCount) + "]",
                std::to_string(wheel.grousers.count));
     }
-    if (!(wheel.grousers.height_m >= 0.0) || !std::isfinite(wheel.grousers.height_m)) {
-      sink.add(p + "/grousers/height_m", "a finite height >= 0 [m]",
-               format_number(wheel.grousers.height_m));
-    }
-    if (!(wheel.grousers.tread_ratio >= 0.0 && wheel.grousers.tread_ratio <= 1.0)) {
-      sink.add(p + "/grousers/tread_ratio", "a number in [0, 1] [-]",
-               format_number(wheel.grousers.tread_ratio));
-    }
+    check_range(sink, p + "/grousers/height_m", wheel.grousers.height_m, 0.0,
+                R::kMaxGrouserHeight_m, "m");
+    check_range(sink, p + "/grousers/tread_ratio", wheel.grousers.tread_ratio, 0.0, 1.0, "-");
     const auto joint_it = joint_of.find(wheel.drive_joint);
     if (joint_it == joint_of.end()) {
       sink.add(p + "/drive_joint", "the name of a joint in /joints", quoted(wheel.drive_joint));
@@ -373,14 +394,11 @@ void ChassisSpec::validate_into(ErrorSink& sink, const std::string& base) const 
     if (diff.joint_a == diff.joint_b) {
       sink.add(p + "/joint_b", "a joint other than joint_a", quoted(diff.joint_b));
     }
-    if (!(diff.stiffness_Nm_rad > 0.0) || !std::isfinite(diff.stiffness_Nm_rad)) {
-      sink.add(p + "/stiffness_Nm_rad", "a finite stiffness > 0 [N m/rad]",
-               format_number(diff.stiffness_Nm_rad));
-    }
-    if (!(diff.damping_Nms_rad >= 0.0) || !std::isfinite(diff.damping_Nms_rad)) {
-      sink.add(p + "/damping_Nms_rad", "a finite damping >= 0 [N m s/rad]",
-               format_number(diff.damping_Nms_rad));
-    }
+    check_range(sink, p + "/stiffness_Nm_rad", diff.stiffness_Nm_rad,
+                R::kMinDifferentialStiffness_Nm_rad, R::kMaxDifferentialStiffness_Nm_rad,
+                "N m/rad");
+    check_range(sink, p + "/damping_Nms_rad", diff.damping_Nms_rad, 0.0,
+                R::kMaxDifferentialDamping_Nms_rad, "N m s/rad");
   }
 }
 

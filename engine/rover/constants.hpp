@@ -93,4 +93,69 @@ inline constexpr int kMaxObstacleContacts = 4;
 inline constexpr double kObstacleContactErp = 0.2;
 inline constexpr double kObstacleContactCfm = 1.0e-7;
 
+/// Physical ranges of every number of a chassis description (ChassisSpec::validate; the JSON
+/// form's keys in brackets). They bound real rovers with a margin of ten or more, and keep
+/// every product ODE forms (mass x length^2, torque x step / inertia) far from overflow and
+/// underflow: a body mass, an inertia or an anchor of 1e300 passed a finiteness check and made
+/// ODE fail an assertion inside dWorldStep.
+struct ChassisRanges {
+  /// Body mass [kg] (mass_kg): 1 g (a sensor bracket) to 10 t (rovers weigh 10–1025 kg).
+  static constexpr double kMinMass_kg = 1.0e-3;
+  static constexpr double kMaxMass_kg = 1.0e4;
+  /// Principal moments [kg m^2] (inertia xx/yy/zz): 1e-9 (1 g at a 1 mm radius of gyration) to
+  /// 1e5 (10 t at 3 m); products of inertia (xy/xz/yz) at most kMaxInertia in size.
+  static constexpr double kMinInertia_kg_m2 = 1.0e-9;
+  static constexpr double kMaxInertia_kg_m2 = 1.0e5;
+  /// Any coordinate of a point of the chassis at the start pose [m] (com_m, position_m,
+  /// anchor_m): within 50 m of the chassis origin (rovers span 0.5–5 m).
+  static constexpr double kMaxExtent_m = 50.0;
+  /// Length of a joint axis as given [-] (axis; normalised when built): 1e-9 to 1e9, any scale a
+  /// CAD export writes, far from the squares' underflow and overflow.
+  static constexpr double kMinAxisLength = 1.0e-9;
+  static constexpr double kMaxAxisLength = 1.0e9;
+  /// Joint limits [deg] (limits lower_deg, upper_deg): at most one turn either way (absent = no
+  /// stop).
+  static constexpr double kMaxLimit_deg = 360.0;
+  /// Joint torque rating and passive friction torque [N m] (max_torque_Nm,
+  /// friction_torque_Nm): up to 1e5 (rover drives are rated 1–1000 N m).
+  static constexpr double kMaxJointTorque_Nm = 1.0e5;
+  /// Wheel rim radius and width [m] (radius_m, width_m): 1 cm to 5 m (rover wheels 5–50 cm),
+  /// as the single-wheel studies accept; grouser height [m] (grousers height_m) 0 to 1 m and
+  /// count (grousers count) 0 to 1000.
+  static constexpr double kMinWheelSize_m = 0.01;
+  static constexpr double kMaxWheelSize_m = 5.0;
+  static constexpr double kMaxGrouserHeight_m = 1.0;
+  static constexpr int kMaxGrouserCount = 1000;
+  /// DC motor (motor): torque constant [N m/A] 1e-4 to 10 (micro-motors 1 mN m/A, large
+  /// servo motors ~1); armature resistance [ohm] 1e-4 to 1e3; voltage limit [V] 0.1 to 1000;
+  /// current limit [A] 1e-3 to 1000; gear ratio [-] 1 to 1e5 (harmonic drives reach ~1e3,
+  /// stacked stages ~1e4); efficiency [-] 0.01 to 1; rotor inertia [kg m^2] 0 to 1.
+  static constexpr double kMinTorqueConstant_Nm_A = 1.0e-4;
+  static constexpr double kMaxTorqueConstant_Nm_A = 10.0;
+  static constexpr double kMinResistance_ohm = 1.0e-4;
+  static constexpr double kMaxResistance_ohm = 1.0e3;
+  static constexpr double kMinVoltage_V = 0.1;
+  static constexpr double kMaxVoltage_V = 1.0e3;
+  static constexpr double kMinCurrent_A = 1.0e-3;
+  static constexpr double kMaxCurrent_A = 1.0e3;
+  static constexpr double kMaxGearRatio = 1.0e5;
+  static constexpr double kMinGearEfficiency = 0.01;
+  static constexpr double kMaxRotorInertia_kg_m2 = 1.0;
+  /// Controller gains: speed gain Kp [N m s/rad] 1e-6 to 1e7 and integral gain Ki [N m/rad]
+  /// 0 to 1e8 (the built-in designs use Kp = rating / 0.1 rad/s, up to ~1e4, and Ki = 10 Kp);
+  /// position gain [1/s] 1e-3 to 1e4; rate limit [rad/s] 1e-3 to 1e3.
+  static constexpr double kMinSpeedGain_Nms_rad = 1.0e-6;
+  static constexpr double kMaxSpeedGain_Nms_rad = 1.0e7;
+  static constexpr double kMaxIntegralGain_Nm_rad = 1.0e8;
+  static constexpr double kMinPositionGain_1_s = 1.0e-3;
+  static constexpr double kMaxPositionGain_1_s = 1.0e4;
+  static constexpr double kMinRate_rad_s = 1.0e-3;
+  static constexpr double kMaxRate_rad_s = 1.0e3;
+  /// Differential spring [N m/rad] 1e-3 to 1e9 and damper [N m s/rad] 0 to 1e9 (the built-in
+  /// MER differential: 2e4 and 5e2).
+  static constexpr double kMinDifferentialStiffness_Nm_rad = 1.0e-3;
+  static constexpr double kMaxDifferentialStiffness_Nm_rad = 1.0e9;
+  static constexpr double kMaxDifferentialDamping_Nms_rad = 1.0e9;
+};
+
 }  // namespace roverlab::rover

@@ -56,7 +56,7 @@ TEST(ChassisValidate, ReportsEveryErrorWithItsPointer) {
       << all;
   EXPECT_TRUE(has_error_at(errors, "/wheels/5")) << all;
   // The messages say what was expected and what was found.
-  EXPECT_NE(all.find("expected a finite mass > 0 [kg], found -2"), std::string::npos) << all;
+  EXPECT_NE(all.find("expected a number in [0.001, 10000] [kg], found -2"), std::string::npos) << all;
   EXPECT_NE(all.find("found \"chassis\""), std::string::npos) << all;
 }
 
@@ -103,7 +103,7 @@ TEST(ChassisJson, BadFileGivesEveryErrorWithItsPointer) {
       return std::find(pointers.begin(), pointers.end(), p) != pointers.end();
     };
     EXPECT_TRUE(has("/bodies/0/mass_kg")) << all;            // negative mass
-    EXPECT_TRUE(has("/bodies/0/inertia")) << all;            // not positive definite
+    EXPECT_TRUE(has("/bodies/0/inertia/zz_kg_m2")) << all;   // a negative moment
     EXPECT_TRUE(has("/bodies/1/mass_kg")) << all;            // a string
     EXPECT_TRUE(has("/bodies/1/position_m")) << all;         // two numbers
     EXPECT_TRUE(has("/bodies/1/colour")) << all;             // unknown key
