@@ -1,6 +1,7 @@
 // Readers and writers of the shared model inputs (see model_fields.hpp).
 #include "studies/model_fields.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "engine/terramechanics/builtin_soils.hpp"
@@ -45,7 +46,8 @@ void read_effect(FieldReader& effects, std::string_view id, Effect& effect, Fiel
 
 }  // namespace
 
-SoilSpec read_soil(const Json& soil, const std::string& pointer, ErrorSink& sink) {
+SoilSpec read_soil(const Json& soil, const std::string& pointer, ErrorSink& sink,
+                   const std::vector<std::string>& supplied_elsewhere) {
   SoilSpec spec;
   if (soil.is_string()) {
     if (const tm::BuiltinSoil* builtin = lookup_soil(soil, pointer, sink)) {
@@ -70,7 +72,9 @@ SoilSpec read_soil(const Json& soil, const std::string& pointer, ErrorSink& sink
   soil_fields(reader, spec.parameters);
   if (!has_base && !reader.has("base")) {
     for (const char* key : {"n", "k_c", "k_phi", "friction_angle_deg", "shear_modulus_m"}) {
-      if (!reader.has(key)) {
+      const bool elsewhere = std::find(supplied_elsewhere.begin(), supplied_elsewhere.end(),
+                                       key) != supplied_elsewhere.end();
+      if (!reader.has(key) && !elsewhere) {
         sink.add(reader.pointer(key), "a value (required unless \"base\" names a built-in soil)",
                  "nothing");
       }
@@ -86,8 +90,9 @@ SoilSpec read_soil(const Json& soil, const std::string& pointer, ErrorSink& sink
 tm::WheelGeometry read_wheel(const Json& wheel, const std::string& pointer, ErrorSink& sink) {
   tm::WheelGeometry geometry;
   FieldReader reader(wheel, pointer, sink);
-  reader.number("radius_m", geometry.radius_m, Range::positive(), "m", true);
-  reader.number("width_m", geometry.width_m, Range::positive(), "m", true);
+  const Range size = Range::closed(kMinWheelSize_m, kMaxWheelSize_m);
+  reader.number("radius_m", geometry.radius_m, size, "m", true);
+  reader.number("width_m", geometry.width_m, size, "m", true);
   if (const Json* grousers = reader.member("grousers")) {
     FieldReader g(*grousers, reader.pointer("grousers"), sink);
     grouser_fields(g, geometry.grousers);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "common/json_fields.hpp"
 #include "engine/terramechanics/constants.hpp"
@@ -17,6 +18,18 @@ namespace roverlab::studies {
 
 namespace tm = roverlab::terramechanics;
 using input::Range;
+
+/// Rim radius and rim width of a wheel [m]: 1 cm to 5 m. Testbed and rover wheels are 5–50 cm
+/// (MER 13 cm, ExoMars 14 cm, the CMU wheel 6 cm); the wheel–soil law's quadrature and the
+/// quasi-static solver's bracket (r/1024 upward) need a radius far from underflow, and a
+/// radius of 1e-9 m gave NaN forces.
+inline constexpr double kMinWheelSize_m = 0.01;
+inline constexpr double kMaxWheelSize_m = 5.0;
+
+/// Largest |k_c| and |k_phi| in SI (N/m^(n+1), N/m^(n+2)): 1e10, a thousand times the stiffest
+/// built-in soil (their |k| span 1e2–1e7). Either may be negative (only k_c/b + k_phi > 0 is
+/// required); the bound keeps calibration intervals and the optimiser's scaling finite.
+inline constexpr double kMaxBekkerModulus = 1.0e10;
 
 /// A soil as the user named it: a built-in set, or parameters (optionally on a built-in base).
 struct SoilSpec {
@@ -34,8 +47,8 @@ struct ModelSettings {
 template <class Archive, class Soil>
 void soil_fields(Archive& a, Soil& s) {
   a.number("n", s.n, Range::positive(), "-");
-  a.number("k_c", s.k_c, Range::any(), "N/m^(n+1)");
-  a.number("k_phi", s.k_phi, Range::any(), "N/m^(n+2)");
+  a.number("k_c", s.k_c, Range::closed(-kMaxBekkerModulus, kMaxBekkerModulus), "N/m^(n+1)");
+  a.number("k_phi", s.k_phi, Range::closed(-kMaxBekkerModulus, kMaxBekkerModulus), "N/m^(n+2)");
   a.number("cohesion_Pa", s.cohesion_Pa, Range::non_negative(), "Pa");
   a.angle_deg("friction_angle_deg", s.friction_angle_rad, Range::open(0.0, 90.0));
   a.number("shear_modulus_m", s.shear_modulus_m, Range::positive(), "m");
@@ -102,8 +115,11 @@ void model_settings_fields(Archive& a, Settings& m) {
   a.integer("nodes_per_region", m.nodes_per_region, 2, tm::GaussLegendreRule::kMaxNodes);
 }
 
-/// Reads `soil` (a built-in name or an object, optionally with "base") at `pointer`.
-SoilSpec read_soil(const input::Json& soil, const std::string& pointer, input::ErrorSink& sink);
+/// Reads `soil` (a built-in name or an object, optionally with "base") at `pointer`. Without a
+/// base, n, k_c, k_phi, friction_angle_deg and shear_modulus_m are required, except the keys in
+/// `supplied_elsewhere` (a diagnosis setup calibrates them from their bounds).
+SoilSpec read_soil(const input::Json& soil, const std::string& pointer, input::ErrorSink& sink,
+                   const std::vector<std::string>& supplied_elsewhere = {});
 /// Reads the wheel object (radius_m, width_m, grousers).
 tm::WheelGeometry read_wheel(const input::Json& wheel, const std::string& pointer,
                              input::ErrorSink& sink);

@@ -23,5 +23,9 @@ inline constexpr double kQuasiStaticLoadTolerance = 1e-10;
 inline constexpr double kQuasiStaticSinkageTolerance_m = 1e-15;
 /// Iteration cap of the bracketing solver; Brent needs ~10–20 on these smooth monotone curves.
 inline constexpr int kQuasiStaticMaxIterations = 200;
+/// Step cap of the quasi-static solver's outward bracket search (doubling the trial sinkage
+/// from r/1024 reaches the axle in 11 steps). A radius whose r/1024 underflows (r = 5e-324)
+/// never grows the bracket; the cap ends that search as not converged instead of spinning.
+inline constexpr int kQuasiStaticMaxBracketSteps = 64;
 
 }  // namespace roverlab::terramechanics

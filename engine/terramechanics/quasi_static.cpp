@@ -35,12 +35,19 @@ QuasiStaticResult solve_quasi_static(const WheelGeometry& wheel, const SoilParam
     return f.normal_force_N - vertical_load_N;
   };
 
-  // Bracket: F_z(0) = 0 < W; double z until F_z >= W or the axle is reached.
+  // Bracket: F_z(0) = 0 < W; double z until F_z >= W or the axle is reached (at most
+  // kQuasiStaticMaxBracketSteps doublings).
   double lo = 0.0;
   double f_lo = -vertical_load_N;
   double hi = kInitialBracketFraction * r;
   double f_hi = residual(hi, nullptr);
-  while (f_hi < 0.0) {
+  for (int step = 0; f_hi < 0.0; ++step) {
+    if (step == kQuasiStaticMaxBracketSteps) {
+      result.status = QuasiStaticStatus::not_converged;
+      result.sinkage_m = hi;
+      residual(hi, &result.forces);
+      return result;
+    }
     lo = hi;
     f_lo = f_hi;
     if (hi >= kDeepestFraction * r) {

@@ -230,6 +230,21 @@ std::string_view to_string(RoverStudyKind kind) {
 }
 
 // [T1] Reading.
+namespace {
+// A bisection tolerance no finer than the search interval allows (RoverStudyDefaults).
+void check_search_tolerance(double tolerance, double interval, const char* pointer,
+                            const char* interval_key, const char* unit, ErrorSink& sink) {
+  const double smallest = RoverStudyDefaults::kMinRelativeSearchTolerance * interval;
+  if (tolerance < smallest) {
+    sink.add(pointer,
+             "a tolerance >= " + input::format_number(RoverStudyDefaults::kMinRelativeSearchTolerance) +
+                 " x " + interval_key + " = " + input::format_number(smallest) + " [" + unit +
+                 "] (a bisection cannot resolve a finer fraction of its interval)",
+             input::format_number(tolerance));
+  }
+}
+}  // namespace
+
 RoverStudySpec read_rover_study_spec(RoverStudyKind kind, const Json& document,
                                      const std::string& file) {
   ErrorSink sink(file);
@@ -257,6 +272,8 @@ RoverStudySpec read_rover_study_spec(RoverStudyKind kind, const Json& document,
                     "deg");
       reader.number("success_speed_fraction", spec.success_speed_fraction,
                     Range{0.0, 1.0, false, false}, "-");
+      check_search_tolerance(spec.tolerance_deg, spec.max_deg, "/tolerance_deg", "max_deg", "deg",
+                             sink);
       break;
     case RoverStudyKind::obstacle: {
       const double r = mean_wheel_radius_m(spec.common.rover.chassis);
@@ -264,6 +281,8 @@ RoverStudySpec read_rover_study_spec(RoverStudyKind kind, const Json& document,
       reader.number("max_height_m", spec.max_height_m, Range{0.0, 2.0, false, true}, "m");
       reader.number("tolerance_m", spec.tolerance_m, Range{0.0, 0.1, false, true}, "m");
       reader.number("clearance_m", spec.clearance_m, Range::closed(0.0, 1.0), "m");
+      check_search_tolerance(spec.tolerance_m, spec.max_height_m, "/tolerance_m", "max_height_m",
+                             "m", sink);
       break;
     }
     case RoverStudyKind::cross_hill: {
@@ -544,7 +563,8 @@ CaseOutcome RoverStudy::run_max_slope() const {
   double lo_ratio = ratio(level);
   double hi_ratio = kNaN;
   bool hi_tested = false;
-  while (hi - lo > spec_.tolerance_deg) {
+  for (int step = 0;
+       hi - lo > spec_.tolerance_deg && step < RoverStudyDefaults::kMaxSearchBisections; ++step) {
     const double mid = 0.5 * (lo + hi);
     const RunMetrics r = run_at(mid);
     const double q = ratio(r);
@@ -621,7 +641,8 @@ CaseOutcome RoverStudy::run_obstacle() const {
   double hi = spec_.max_height_m;
   RunMetrics lo_run = flat;
   bool hi_tested = false;
-  while (hi - lo > spec_.tolerance_m) {
+  for (int step = 0;
+       hi - lo > spec_.tolerance_m && step < RoverStudyDefaults::kMaxSearchBisections; ++step) {
     const double mid = 0.5 * (lo + hi);
     RunMetrics r;
     if (surmounted(mid, r)) {

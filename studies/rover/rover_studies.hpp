@@ -58,6 +58,14 @@ struct RoverStudyDefaults {
   static constexpr double kPointTurnYawRateDegS = 5.0;
   /// Cross-hill success: travel along the heading >= this fraction of the rim travel [-].
   static constexpr double kCrossHillTravelFraction = 0.5;
+  /// Smallest search tolerance (tolerance_deg, tolerance_m) as a fraction of the search
+  /// interval (max_deg, max_height_m) [-]: 1e-6 is 20 halvings, already far finer than a
+  /// simulated climb can decide, and far above the double resolution of the interval (2^-52),
+  /// at which a bisection stops narrowing and would never end.
+  static constexpr double kMinRelativeSearchTolerance = 1.0e-6;
+  /// Most bisection steps of a search [-]: 60 halvings narrow any interval below the double
+  /// resolution; a valid tolerance needs at most 20, so the cap only guards the loop.
+  static constexpr int kMaxSearchBisections = 60;
 };
 
 /// The validated input of one of these study types.

@@ -318,7 +318,7 @@ TEST(SweepStudy, InvalidPointsAreNamedWithTheirValues) {
       {"pointer": "/wheel/radius_m", "values": [0.1, -1, 0.12]},
       {"pointer": "/soil", "values": ["mit_dry_sand_tuned", "cloddy", "moon_dust"]}]})"));
   EXPECT_NE(e.find("sweep.json: /wheel/radius_m (sweep point 3: /wheel/radius_m = -1, /soil = "
-                   "\"mit_dry_sand_tuned\"; and 2 more points): expected a number > 0 [m], found -1"),
+                   "\"mit_dry_sand_tuned\"; and 2 more points): expected a number in [0.01, 5] [m], found -1"),
             std::string::npos)
       << e;
   EXPECT_NE(e.find("sweep.json: /soil (sweep point 2: /wheel/radius_m = 0.1, /soil = "

@@ -1,5 +1,6 @@
 // Quasi-static single wheel (MODEL.md §3): the bracketing solve of F_z(z) = W — force balance
-// at the solution, monotone sinkage in load, the no-equilibrium case, its cost, tiny loads.
+// at the solution, monotone sinkage in load, the no-equilibrium case, its cost, tiny loads, and
+// a bounded search on a degenerate radius.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -157,6 +158,15 @@ TEST(QuasiStatic, TinyLoadGivesTinyPositiveSinkage) {
     EXPECT_LT(q.sinkage_m, kTinySinkageBound_m) << c.name;
     EXPECT_GT(q.forces.normal_force_N, 0.0) << c.name;
   }
+}
+
+// A radius whose r/1024 underflows to 0 (the smallest denormal): the outward bracket cannot
+// grow; the search ends after its step cap as not converged instead of spinning for ever.
+TEST(QuasiStatic, DenormalRadiusEndsAsNotConverged) {
+  const WheelGeometry wheel = wheel_of(5e-324, 0.05);
+  const QuasiStaticResult q = solve(wheel, table4_sand(), 50.0, 0.2);
+  EXPECT_EQ(q.status, QuasiStaticStatus::not_converged);
+  EXPECT_LE(q.evaluations, kQuasiStaticMaxBracketSteps + 2);  // the steps + the final one
 }
 
 }  // namespace
