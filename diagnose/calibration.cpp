@@ -118,6 +118,14 @@ CalibrationResult calibrate(const SingleWheelModel& start,
                             const std::vector<MeasuredPoint>& points,
                             const ChannelUncertainty& uncertainty, const std::array<bool, 4>& use,
                             const tm::GaussLegendreRule& rule, Solver solver) {
+  if (parameters.empty()) {  // a fixed model: nothing to fit, only its quality
+    CalibrationResult fixed;
+    fixed.converged = true;
+    fixed.message = "no free parameters";
+    fixed.model = start;
+    fixed.quality = evaluate_fit(start, points, uncertainty, use, rule);
+    return fixed;
+  }
   optimize::BoundedLeastSquaresProblem problem;
   optimize::LeastSquaresOptions options;
   for (const FreeParameter& p : parameters) {

@@ -76,6 +76,7 @@ enum class Solver {
 /// Fits the free parameters to the points (channels in `use`), starting from `start` (a
 /// parameter's start is its FreeParameter::initial, else the model's value, else the middle of
 /// its bounds; a start outside the bounds is clamped into them).
+/// No parameters: the start model unchanged, with its fit quality (converged).
 /// Throws std::invalid_argument for an unknown key or empty bounds.
 [[nodiscard]] CalibrationResult calibrate(const SingleWheelModel& start,
                                           const std::vector<FreeParameter>& parameters,

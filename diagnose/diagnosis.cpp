@@ -26,18 +26,8 @@ const std::vector<double> kSlipEdges = {-1.0, -0.6, -0.3, -0.05, 0.05, 0.3, 0.6,
 const std::vector<double> kSlipAngleEdges_deg = {0.0, 0.5, 22.5, 47.5, 90.0};
 // Loads are binned in terciles only when they vary by more than this ratio (max/min).
 constexpr double kLoadSpreadForBins = 1.3;
-// Grouping resolution of conditions (held-out groups): as estimate_uncertainty's repeats.
-constexpr double kSlipConditionResolution = 0.005;
-constexpr double kSlipAngleConditionResolution_deg = 0.5;
 // Fewest points of a region before its mean residual is tested.
 constexpr int kMinRegionPoints = 2;
-
-using Condition = std::tuple<long, long, int>;
-
-Condition condition_of(const MeasuredPoint& p) {
-  return {std::lround(p.slip / kSlipConditionResolution),
-          std::lround(std::abs(p.slip_angle_deg) / kSlipAngleConditionResolution_deg), p.pass};
-}
 
 int bin_of(double value, const std::vector<double>& edges) {
   for (std::size_t i = 1; i < edges.size(); ++i) {
@@ -119,9 +109,7 @@ Diagnosis run_diagnosis(const MeasuredData& data, const DiagnosisSetup& setup,
       ++outside_domain;
       continue;
     }
-    if (p.slip < setup.slip_range.first || p.slip > setup.slip_range.second ||
-        std::abs(p.slip_angle_deg) < setup.slip_angle_range_deg.first ||
-        std::abs(p.slip_angle_deg) > setup.slip_angle_range_deg.second) {
+    if (!uses_point(setup, p)) {
       ++deselected;
       continue;
     }
@@ -136,9 +124,11 @@ Diagnosis run_diagnosis(const MeasuredData& data, const DiagnosisSetup& setup,
     d.notes.push_back(std::to_string(deselected) +
                       " points outside the setup's \"use\" ranges were not used");
   }
-  if (d.points.empty()) {
+  if (d.points.empty()) {  // read_setup rejects such a setup and data already
     input::ErrorSink sink(data.file);
-    sink.add("", "at least one point with |slip angle| < 90 deg", "none");
+    sink.add("", "at least one row with |slip angle| < 90 deg kept by the setup's \"use\" filter",
+             std::to_string(outside_domain) + " rows outside the domain, " +
+                 std::to_string(deselected) + " excluded by the \"use\" filter");
     sink.throw_if_any();
   }
   for (const auto& note : setup.excluded_candidates) d.notes.push_back("candidate left out: " + note);

@@ -154,6 +154,7 @@ std::string diagnosis_report(const Diagnosis& d, const DiagnosisSetup& setup) {
   r << "## Baseline\n\n";
   r << "Effects: " << (setup.baseline_effects.empty() ? "none (Wong–Reece baseline)" : effect_list(setup.baseline_effects))
     << ". Calibrated:";
+  if (d.calibrated.empty()) r << " nothing (the setup fixes every soil value);";
   for (const auto& [k, v] : d.calibrated) r << " " << k << " = " << v << ";";
   r << "\n\nGap " << fixed(d.baseline_quality.gap, 2) << " in sample, "
     << fixed(d.baseline_heldout_gap, 2) << " held out (1 = within the measurement noise).";

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <set>
 
 #include "studies/study.hpp"
 
@@ -16,6 +17,16 @@ using input::Json;
 // Default number of held-out groups of conditions.
 constexpr int kDefaultFolds = 6;
 constexpr int kMaxFolds = 50;
+// Stated uncertainty of a channel, in its unit (N, N m, m): 1e-9 to 1e9. A residual is divided
+// by it and squared; below 1e-9 a 1 N or 1 mm residual already gives (1e9)^2 and an uncertainty
+// of 5e-324 overflowed the gap to infinity; above 1e9 no residual registers.
+constexpr double kMinStatedUncertainty = 1.0e-9;
+constexpr double kMaxStatedUncertainty = 1.0e9;
+// Grouping resolution of conditions (held-out groups): as estimate_uncertainty's repeats.
+constexpr double kSlipConditionResolution = 0.005;
+constexpr double kSlipAngleConditionResolution_deg = 0.5;
+// The model's domain ends short of pure side slip (single_wheel_model.cpp predict_point).
+constexpr double kMaxSlipAngle_deg = 90.0;
 
 std::string effect_names() {
   std::string names;
@@ -75,7 +86,63 @@ std::string missing_inputs(tm::EffectId id, const SingleWheelModel& model, const
   }
 }
 
+// The "use" filter must leave points, and the points at least two conditions (one is held out
+// at a time). Errors name the filter, or the measured file with its rows.
+void check_point_selection(const DiagnosisSetup& setup, const MeasuredData& data,
+                           bool use_given, ErrorSink& sink, ErrorSink& data_sink) {
+  std::size_t in_domain = 0, slip_kept = 0, angle_kept = 0;
+  std::set<Condition> conditions;
+  const MeasuredPoint* example = nullptr;
+  for (const MeasuredPoint& p : data.points) {
+    if (!(std::abs(p.slip_angle_deg) < kMaxSlipAngle_deg)) continue;
+    ++in_domain;
+    const double beta = std::abs(p.slip_angle_deg);
+    slip_kept += p.slip >= setup.slip_range.first && p.slip <= setup.slip_range.second;
+    angle_kept += beta >= setup.slip_angle_range_deg.first && beta <= setup.slip_angle_range_deg.second;
+    if (uses_point(setup, p)) {
+      conditions.insert(condition_of(p));
+      example = &p;
+    }
+  }
+  if (in_domain == 0) {
+    data_sink.add("", "at least one row with |slip angle| < 90 deg (the model's domain)",
+                  "none of its " + std::to_string(data.points.size()) + " rows");
+    return;
+  }
+  if (example == nullptr) {
+    const char* filter = slip_kept == 0 ? "/use/slip" : (angle_kept == 0 ? "/use/slip_angle_deg" : "/use");
+    sink.add(filter,
+             std::string("a \"use\" filter that keeps at least one row of ") + data.file,
+             "a filter that excluded every one of its " + std::to_string(in_domain) +
+                 " rows with |slip angle| < 90 deg (slip kept by /use/slip: " +
+                 std::to_string(slip_kept) + " rows, slip angle kept by /use/slip_angle_deg: " +
+                 std::to_string(angle_kept) + " rows)");
+    return;
+  }
+  if (conditions.size() < 2) {
+    data_sink.add("line " + std::to_string(example->line),
+                  "rows at two or more test conditions (slip to 0.005, slip angle to 0.5 deg, "
+                  "pass) among those the diagnosis uses, so that whole conditions can be held out",
+                  "every used row at one condition (slip " + input::format_number(example->slip) +
+                      ", slip angle " + input::format_number(example->slip_angle_deg) +
+                      " deg, pass " + std::to_string(example->pass) + ")" +
+                      (use_given ? " after the setup's \"use\" filter" : ""));
+  }
+}
+
 }  // namespace
+
+bool uses_point(const DiagnosisSetup& setup, const MeasuredPoint& p) {
+  const double beta = std::abs(p.slip_angle_deg);
+  return beta < kMaxSlipAngle_deg && p.slip >= setup.slip_range.first &&
+         p.slip <= setup.slip_range.second && beta >= setup.slip_angle_range_deg.first &&
+         beta <= setup.slip_angle_range_deg.second;
+}
+
+Condition condition_of(const MeasuredPoint& p) {
+  return {std::lround(p.slip / kSlipConditionResolution),
+          std::lround(std::abs(p.slip_angle_deg) / kSlipAngleConditionResolution_deg), p.pass};
+}
 
 std::optional<tm::EffectId> effect_from_name(std::string_view name) {
   for (const auto id : tm::kAllEffectIds) {
@@ -122,19 +189,11 @@ DiagnosisSetup read_setup(const Json& document, const std::string& file, const M
   } else {
     sink.add("/wheel", "a wheel object {radius_m, width_m, grousers}", "nothing (required)");
   }
-  studies::SoilSpec soil;
-  if (const Json* s = reader.member("soil")) {
-    soil = studies::read_soil(*s, "/soil", sink);
-  } else {
-    sink.add("/soil", "a soil object or the name of a built-in soil", "nothing (required)");
-  }
-  setup.model.soil = soil.parameters;
-  setup.soil_name = soil.name;
-
-  // Calibration bounds: soil keys with [lo, hi], lo < hi.
+  // Calibration bounds: soil keys with [lo, hi], lo < hi, both inside the key's valid range
+  // (the soil readers' ranges). Absent or {}: a fixed baseline, nothing calibrated.
   const std::vector<std::string> keys = model_parameter_keys();
   if (const Json* calibrate = reader.member("calibrate")) {
-    if (!calibrate->is_object() || calibrate->empty()) {
+    if (!calibrate->is_object()) {
       sink.add("/calibrate", "an object of soil keys with [lower, upper] bounds",
                input::describe_value(*calibrate));
     } else {
@@ -160,12 +219,43 @@ DiagnosisSetup read_setup(const Json& document, const std::string& file, const M
           sink.add(pointer, "a non-empty interval (lower < upper)", input::describe_value(bounds));
           continue;
         }
-        setup.calibrate.push_back({key, lo, hi});
+        const auto [range, unit] = model_parameter_range(key);
+        bool inside = true;
+        for (const auto& [index, value] : {std::pair{0, lo}, std::pair{1, hi}}) {
+          if (!range.contains(value)) {
+            sink.add(pointer + "/" + std::to_string(index),
+                     (index == 0 ? "a lower bound: " : "an upper bound: ") + range.describe(unit) +
+                         " (the valid range of " + key + ")",
+                     input::format_number(value));
+            inside = false;
+          }
+        }
+        if (inside) setup.calibrate.push_back({key, lo, hi});
       }
     }
-  } else {
-    sink.add("/calibrate", "an object of soil keys with [lower, upper] bounds", "nothing (required)");
   }
+  std::vector<std::string> calibrated_keys;
+  for (const FreeParameter& p : setup.calibrate) calibrated_keys.push_back(p.key);
+
+  studies::SoilSpec soil;
+  if (const Json* s = reader.member("soil")) {
+    soil = studies::read_soil(*s, "/soil", sink, calibrated_keys);
+  } else {
+    sink.add("/soil", "a soil object or the name of a built-in soil", "nothing (required)");
+  }
+  // A calibrated key the soil leaves unset starts at the middle of its bounds (README).
+  for (FreeParameter& p : setup.calibrate) {
+    if (!std::isnan(get_model_parameter(SingleWheelModel{{}, soil.parameters, {}}, p.key))) continue;
+    p.initial = 0.5 * (p.lower + p.upper);
+    SingleWheelModel start{{}, soil.parameters, {}};
+    set_model_parameter(start, p.key, p.initial);
+    soil.parameters = start.soil;
+    if (p.key == "shear_modulus_m" && std::isnan(soil.parameters.lateral_shear_modulus_m)) {
+      soil.parameters.lateral_shear_modulus_m = p.initial;  // K_y = K_x, as the soil reader does
+    }
+  }
+  setup.model.soil = soil.parameters;
+  setup.soil_name = soil.name;
 
   bool baseline_present = false, candidates_present = false;
   setup.baseline_effects = read_effect_list(reader, "baseline_effects", sink, baseline_present);
@@ -184,7 +274,8 @@ DiagnosisSetup read_setup(const Json& document, const std::string& file, const M
     FieldReader ur(*u, "/uncertainty", sink);
     for (const Channel c : kAllChannels) {
       double sigma = std::nan("");
-      ur.number(to_string(c), sigma, input::Range::positive(),
+      ur.number(to_string(c), sigma,
+                input::Range::closed(kMinStatedUncertainty, kMaxStatedUncertainty),
                 c == Channel::sinkage_m ? "m" : (c == Channel::torque_Nm ? "N m" : "N"));
       if (std::isfinite(sigma)) setup.stated_uncertainty[channel_index(c)] = sigma;
     }
@@ -211,6 +302,8 @@ DiagnosisSetup read_setup(const Json& document, const std::string& file, const M
     ur.finish();
   }
   reader.finish();
+  ErrorSink data_sink(data.file);
+  if (sink.empty()) check_point_selection(setup, data, reader.has("use"), sink, data_sink);
 
   // Candidates: as given (each must have its inputs), or every effect not in the baseline
   // whose inputs exist.
@@ -248,7 +341,9 @@ DiagnosisSetup read_setup(const Json& document, const std::string& file, const M
     studies::check_soil_with_wheel(soil, setup.model.wheel, setup.model.effects, "/soil",
                                    "/baseline_effects", sink);
   }
-  sink.throw_if_any();
+  std::vector<input::InputError> errors = sink.errors();
+  errors.insert(errors.end(), data_sink.errors().begin(), data_sink.errors().end());
+  if (!errors.empty()) throw input::InputErrors(std::move(errors));
   return setup;
 }
 

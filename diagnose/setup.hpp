@@ -13,6 +13,7 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "diagnose/calibration.hpp"
@@ -39,8 +40,18 @@ struct DiagnosisSetup {
   std::pair<double, double> slip_angle_range_deg{0.0, 90.0};
 };
 
+/// Whether the diagnosis uses a point: inside the model's domain (|slip angle| < 90 deg) and
+/// inside the setup's "use" ranges.
+[[nodiscard]] bool uses_point(const DiagnosisSetup& setup, const MeasuredPoint& point);
+
+/// A test condition, the unit of the held-out groups: slip to 0.005, |slip angle| to 0.5 deg
+/// (the repeat resolution of estimate_uncertainty), pass.
+using Condition = std::tuple<long, long, int>;
+[[nodiscard]] Condition condition_of(const MeasuredPoint& point);
+
 /// Reads and validates a setup against the measured data (which decides which candidate
-/// effects have their inputs); throws input::InputErrors listing every error.
+/// effects have their inputs; after the "use" filter it must leave at least one point and at
+/// least two conditions to hold out); throws input::InputErrors listing every error.
 [[nodiscard]] DiagnosisSetup read_setup(const input::Json& document, const std::string& file,
                                         const MeasuredData& data);
 [[nodiscard]] DiagnosisSetup read_setup_file(const std::filesystem::path& path,

@@ -60,6 +60,31 @@ struct FieldAccess {
   void choice(std::string_view, E&, O, bool = false) {}
 };
 
+// Archive that finds the range and unit of the numeric field named `key`.
+struct RangeFinder {
+  std::string_view key;
+  Range range{};
+  std::string unit;
+  bool found = false;
+  void number(std::string_view k, const double&, const Range& r, std::string_view u,
+              bool = false) {
+    if (k != key) return;
+    found = true;
+    range = r;
+    unit = std::string(u);
+  }
+  void angle_deg(std::string_view k, const double&, const Range& r, bool = false) {
+    if (k != key) return;
+    found = true;
+    range = r;
+    unit = "deg";
+  }
+  void integer(std::string_view, const int&, int, int, bool = false) {}
+  void boolean(std::string_view, const bool&, bool = false) {}
+  template <class E, class O>
+  void choice(std::string_view, const E&, O, bool = false) {}
+};
+
 // Applies `visit(archive, effect_fields...)` for the effect named by the key prefix.
 template <class Archive, class Effects>
 bool visit_effect(std::string_view id, Archive& a, Effects& e) {
@@ -105,6 +130,22 @@ std::vector<std::string> model_parameter_keys() {
     visit_effect(tm::to_string(id), lister, effects);
   }
   return keys;
+}
+
+std::pair<Range, std::string> model_parameter_range(std::string_view key) {
+  const auto dot = key.find('.');
+  RangeFinder finder{dot == std::string_view::npos ? key : key.substr(dot + 1)};
+  const tm::SoilParameters soil{};
+  const tm::EffectSet effects{};
+  if (dot == std::string_view::npos) {
+    studies::soil_fields(finder, soil);
+  } else {
+    visit_effect(key.substr(0, dot), finder, effects);
+  }
+  if (!finder.found) {
+    throw std::invalid_argument("unknown model parameter \"" + std::string(key) + "\"");
+  }
+  return {finder.range, finder.unit};
 }
 
 void set_model_parameter(SingleWheelModel& model, std::string_view key, double value) {

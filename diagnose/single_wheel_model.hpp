@@ -6,8 +6,10 @@
 #include <array>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
+#include "common/json_fields.hpp"
 #include "diagnose/measured_data.hpp"
 #include "engine/terramechanics/effects.hpp"
 #include "engine/terramechanics/quadrature.hpp"
@@ -31,6 +33,9 @@ struct SingleWheelModel {
 void set_model_parameter(SingleWheelModel& model, std::string_view key, double value);
 /// Reads one parameter (throws std::invalid_argument naming the key if unknown).
 [[nodiscard]] double get_model_parameter(const SingleWheelModel& model, std::string_view key);
+/// The valid range of a parameter and its unit, as the study files' readers check it
+/// (studies/model_fields.hpp; degrees for *_deg keys). Throws std::invalid_argument if unknown.
+[[nodiscard]] std::pair<input::Range, std::string> model_parameter_range(std::string_view key);
 
 /// The model's value of each channel at a point (NaN where the model has no equilibrium).
 struct Prediction {
