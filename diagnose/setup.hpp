@@ -2,7 +2,7 @@
 // soil keys to calibrate with their bounds, the baseline effects and the candidate effects.
 //
 //   {"wheel": {...}, "soil": {...} | "name",
-//    "calibrate": {"<soil key>": [lo, hi], ...},
+//    "calibrate": {"<soil key>": [lo, hi], ...},   (optional; absent or {} = a fixed baseline)
 //    "baseline_effects": ["<id>", ...], "candidate_effects": ["<id>", ...],   (optional)
 //    "effect_parameters": {"<id>": {<params>}},   (optional start values of effect parameters)
 //    "uncertainty": {"<channel>": sigma, ...},    (optional stated noise, channel units)

@@ -12,8 +12,10 @@
 // admissibility, positive definiteness, is checked; no symmetrisation or triangle clamp).
 //
 // validate() collects every problem at once, each with the JSON Pointer of the bad value
-// ("/wheels/2/radius_m: expected ..., found ..."); read_chassis() reads the JSON form with the
-// strict field readers of common/json_fields.hpp and runs validate() on the result.
+// ("/wheels/2/radius_m: expected ..., found ..."), and checks every number against its physical
+// range (ChassisRanges in constants.hpp, each with unit and reason); read_chassis() reads the
+// JSON form with the strict field readers of common/json_fields.hpp and runs validate() on the
+// result.
 #pragma once
 
 #include <limits>
