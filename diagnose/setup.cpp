@@ -19,7 +19,7 @@ constexpr int kDefaultFolds = 6;
 constexpr int kMaxFolds = 50;
 // Stated uncertainty of a channel, in its unit (N, N m, m): 1e-9 to 1e9. A residual is divided
 // by it and squared; below 1e-9 a 1 N or 1 mm residual already gives (1e9)^2 and an uncertainty
-// of 5e-324 overflowed the gap to infinity; above 1e9 no residual registers.
+// of 5e-324 overflows the gap to infinity; above 1e9 no residual registers.
 constexpr double kMinStatedUncertainty = 1.0e-9;
 constexpr double kMaxStatedUncertainty = 1.0e9;
 // Grouping resolution of conditions (held-out groups): as estimate_uncertainty's repeats.

@@ -22,7 +22,7 @@ using input::Range;
 /// Rim radius and rim width of a wheel [m]: 1 cm to 5 m. Testbed and rover wheels are 5–50 cm
 /// (MER 13 cm, ExoMars 14 cm, the CMU wheel 6 cm); the wheel–soil law's quadrature and the
 /// quasi-static solver's bracket (r/1024 upward) need a radius far from underflow, and a
-/// radius of 1e-9 m gave NaN forces.
+/// radius of 1e-9 m gives NaN forces.
 inline constexpr double kMinWheelSize_m = 0.01;
 inline constexpr double kMaxWheelSize_m = 5.0;
 

@@ -54,7 +54,7 @@ inline constexpr double kMaxWheelMass_kg = 1.0e3;
 /// Vertical damper as a fraction of critical [-]: 0 to 10. The explicit damper force is stable
 /// for 2 zeta omega_n dt < 2; with omega_n <= 60 rad/s at the default 1 ms step that is
 /// zeta < 16. Ten times critical is far overdamped already (the settling time grows as
-/// 2 zeta / omega_n); 1e200 made the damper force overflow inside dWorldStep.
+/// 2 zeta / omega_n); at 1e200 the damper force overflows inside dWorldStep.
 inline constexpr double kMaxDampingRatio = 10.0;
 
 }  // namespace roverlab::rig

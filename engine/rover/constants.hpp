@@ -96,7 +96,7 @@ inline constexpr double kObstacleContactCfm = 1.0e-7;
 /// Physical ranges of every number of a chassis description (ChassisSpec::validate; the JSON
 /// form's keys in brackets). They bound real rovers with a margin of ten or more, and keep
 /// every product ODE forms (mass x length^2, torque x step / inertia) far from overflow and
-/// underflow: a body mass, an inertia or an anchor of 1e300 passed a finiteness check and made
+/// underflow: a body mass, an inertia or an anchor of 1e300 is finite, yet makes
 /// ODE fail an assertion inside dWorldStep.
 struct ChassisRanges {
   /// Body mass [kg] (mass_kg): 1 g (a sensor bracket) to 10 t (rovers weigh 10–1025 kg).
