@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "results_schema/results_file.hpp"
 #include "tests/support/child_process.hpp"
 #include "tests/support/scratch_dir.hpp"
 
@@ -103,6 +104,33 @@ TEST(Hardening, SweepWithOneAbortingPointIsRejectedNamingThePoint) {
                                      "[0, 10] [-], found 1e+200"),
             std::string::npos)
       << outcome.stderr_text;
+}
+
+// Inside the ranges a run can still diverge (10 times critical damping on a 10 ms step is an
+// unstable explicit damper): those cases fail with a recorded status, the others finish, and
+// the run ends normally with exit 1.
+TEST(Hardening, DivergingCasesOfASweepFailAloneAndTheRunFinishes) {
+  const test::ScratchDir dir;
+  const fs::path sweep = dir.path() / "diverging.json";
+  std::ofstream(sweep) << R"({"study": "single_wheel", "mode": "dynamic",
+    "wheel": {"radius_m": 0.1, "width_m": 0.06}, "soil": "mit_dry_sand_tuned",
+    "vertical_load_N": 50, "slips": [0.2, 0.5],
+    "dynamic": {"damping_ratio": 1.0, "time_step_s": 0.01},
+    "sweep": {"grid": [{"pointer": "/dynamic/damping_ratio", "values": [1.0, 10.0]}]}})";
+  const fs::path h5 = dir.path() / "diverging.h5";
+  const Outcome outcome =
+      run_binary({"run", sweep.string(), "-o", h5.string(), "--quiet"}, dir.path());
+  EXPECT_TRUE(outcome.exited) << "killed by a signal";
+  EXPECT_EQ(outcome.code, 1) << outcome.stderr_text;
+  const results::ResultsFile file = results::read_results(h5);
+  ASSERT_EQ(file.cases.size(), 4u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(file.cases[i].status, results::CaseStatus::ok) << i << ": " << file.cases[i].message;
+  }
+  for (std::size_t i = 2; i < 4; ++i) {
+    EXPECT_EQ(file.cases[i].status, results::CaseStatus::failed_nonfinite) << i;
+    EXPECT_NE(file.cases[i].message.find("'wheel'"), std::string::npos) << file.cases[i].message;
+  }
 }
 
 }  // namespace
