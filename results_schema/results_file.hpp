@@ -1,11 +1,13 @@
-// The results file of a study: schema "roverlab.results", version 2 (layout in README.md).
+// The results file of a study: schema "roverlab.results", version 3 (layout in README.md).
 //
 // One HDF5 file per run holds the input verbatim, the fully resolved study, one row per case
 // (parameters, labels, metrics, status, resolved case JSON), the optional per-case time series
 // under /series (one contiguous ragged array per channel, CF conventions), the failed cases
 // again under /failures, and provenance (versions, host, times) kept apart under /provenance so
-// that determinism checks can compare everything else. ResultsWriter is the only writer of the
-// layout; read_results() is the reference reader used by tests and tools.
+// that determinism checks can compare everything else. An integrity block in front of the HDF5
+// data (integrity.hpp) lets readers refuse a damaged file before HDF5 sees it. ResultsWriter is
+// the only writer of the layout; read_results() (on top of ResultsReader, which reads block by
+// block) is the reference reader used by tests and tools.
 //
 // HDF5 (Debian's build) is not thread-safe: use a writer, and call read_results(), from one
 // thread at a time, and never concurrently with other HDF5 code in the process.
@@ -21,14 +23,20 @@
 #include <vector>
 
 #include "results_schema/hdf5_handle.hpp"  // Hdf5Error, thrown by everything below
+#include "results_schema/integrity.hpp"    // Integrity, CorruptResultsError
 
 namespace roverlab::results {
 
 /// Value of the root attribute `schema_name`.
 inline constexpr std::string_view kSchemaName = "roverlab.results";
 /// Value of the root attribute `schema_version` the writer writes; bump it on any layout change.
-/// Version 2 added /series (version 1 files have none).
-inline constexpr std::int32_t kSchemaVersion = 2;
+/// Version 2 added /series (version 1 files have none); version 3 the integrity block
+/// (integrity.hpp) in front of the HDF5 data.
+inline constexpr std::int32_t kSchemaVersion = 3;
+/// First schema_version with /series.
+inline constexpr std::int32_t kFirstSeriesSchemaVersion = 2;
+/// First schema_version whose files carry an integrity block (a sealed or unsealed user block).
+inline constexpr std::int32_t kFirstSealedSchemaVersion = 3;
 /// Oldest schema_version read_results accepts (a version 1 file reads with empty series).
 inline constexpr std::int32_t kOldestReadableSchemaVersion = 1;
 
@@ -157,16 +165,16 @@ class ResultsWriter {
   /// (a 30-channel study: 16 MB) when cases carry long series.
   static constexpr std::size_t kWriteBlockSamples = 65536;
 
-  /// Creates (truncating) `path` and writes the header. Throws std::invalid_argument for a bad
-  /// header (empty, duplicate or ill-formed column name; NUL in a string) and Hdf5Error when
-  /// the file cannot be created or written.
+  /// Creates (truncating) `path`, with an empty integrity block in front, and writes the
+  /// header. Throws std::invalid_argument for a bad header (empty, duplicate or ill-formed
+  /// column name; NUL in a string) and Hdf5Error when the file cannot be created or written.
   static ResultsWriter create(const std::filesystem::path& path, const ResultsHeader& header);
 
   ResultsWriter(ResultsWriter&&) noexcept;
   ResultsWriter& operator=(ResultsWriter&&) noexcept;
   ResultsWriter(const ResultsWriter&) = delete;
   ResultsWriter& operator=(const ResultsWriter&) = delete;
-  /// Closes the file without provenance if close() was not called; never throws.
+  /// Closes (and seals) the file without provenance if close() was not called; never throws.
   ~ResultsWriter();
 
   /// Appends one case. Throws std::invalid_argument if the parameter, label or metric count
@@ -182,8 +190,10 @@ class ResultsWriter {
   /// Hdf5Error on I/O failure.
   void flush();
 
-  /// Writes the buffered rows and the provenance attributes, then closes the file. A second
-  /// call does nothing. The writer is closed afterwards even if this throws (Hdf5Error).
+  /// Writes the buffered rows and the provenance attributes, closes the file and seals it
+  /// (writes its integrity block, seal_results_file; a file whose block write failed stays
+  /// unsealed). A second call does nothing. The writer is closed afterwards even if this throws
+  /// (Hdf5Error).
   void close(const Provenance& provenance);
 
   /// True until close() (or destruction); false for a moved-from writer.
@@ -212,9 +222,60 @@ struct ResultsFile {
   int schema_version = 0;
   /// Root attribute schema_name (always kSchemaName for a file read successfully).
   std::string schema_name;
+  /// What the integrity check found: verified for every file a version 3 writer closed;
+  /// unsealed for one it did not close; unverified for schema versions 1 and 2.
+  Integrity integrity = Integrity::unverified;
 };
 
-/// Reads a whole results file (schema_version 1 or 2). Throws Hdf5Error naming the file and the
+/// Reads a results file block by block: the header, provenance and row count when it opens the
+/// file, then the rows in file order, as many at a time as asked for, so memory holds one block
+/// (merge_results and read_results are built on it). Opening checks what read_results checks
+/// (the integrity block first, then schema and layout) and throws the same errors. Move-only;
+/// like every HDF5 user here, one thread at a time.
+class ResultsReader {
+ public:
+  /// Rows per block read_results reads, and per block of the series-count check at open.
+  static constexpr std::size_t kDefaultBlockRows = 4096;
+
+  explicit ResultsReader(const std::filesystem::path& path);
+  ResultsReader(ResultsReader&&) noexcept;
+  ResultsReader& operator=(ResultsReader&&) noexcept;
+  ResultsReader(const ResultsReader&) = delete;
+  ResultsReader& operator=(const ResultsReader&) = delete;
+  ~ResultsReader();
+
+  [[nodiscard]] const ResultsHeader& header() const noexcept;
+  /// Absent when the writer was not closed with close().
+  [[nodiscard]] const std::optional<Provenance>& provenance() const noexcept;
+  [[nodiscard]] int schema_version() const noexcept;
+  [[nodiscard]] const std::string& schema_name() const noexcept;
+  [[nodiscard]] Integrity integrity() const noexcept;
+  /// Rows (cases) in the file.
+  [[nodiscard]] std::size_t rows() const noexcept;
+  /// Rows returned by read() so far.
+  [[nodiscard]] std::size_t rows_read() const noexcept;
+
+  /// Replaces `out` by the next rows in file order: up to `max_rows` (at least one), fewer at
+  /// the end of the file or where one more row would take the block's series past
+  /// `max_samples` samples per channel (a first row with more still comes alone). Returns the
+  /// number of rows read, 0 once every row has been read. Throws Hdf5Error for an unknown
+  /// status code or a failed read.
+  std::size_t read(std::size_t max_rows, std::vector<CaseRecord>& out,
+                   std::size_t max_samples = ResultsWriter::kWriteBlockSamples);
+
+  /// The case ids of rows [first, first + count), without the rest of the rows (does not move
+  /// the read position). Throws std::out_of_range beyond the last row.
+  [[nodiscard]] std::vector<std::int64_t> read_case_ids(std::size_t first,
+                                                        std::size_t count) const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
+/// Reads a whole results file (schema_version 1 to 3). Checks the file's integrity block on the
+/// raw bytes first (check_results_file) and throws CorruptResultsError naming the file if it
+/// does not match, before HDF5 reads anything. Throws Hdf5Error naming the file and the
 /// reason when it does not exist, is not HDF5, has a schema_name other than "roverlab.results"
 /// or an unsupported schema_version, or does not follow the layout (missing dataset, columns of
 /// unequal length, unknown status code, series counts that do not add up to the series

@@ -298,6 +298,39 @@ TEST(ShardAndMerge, MergedShardsEqualASingleRun) {
   EXPECT_NE(err2.str().find("more than one shard"), std::string::npos) << err2.str();
 }
 
+TEST(ShardAndMerge, CorruptShardIsExit3NamingItAndNothingIsMerged) {
+  const test::ScratchDir scratch;
+  const fs::path& dir = scratch.path();
+  std::vector<std::string> shards;
+  for (int k = 1; k <= 2; ++k) {
+    shards.push_back((dir / ("shard_" + std::to_string(k) + ".h5")).string());
+    RunArguments args;
+    args.output_h5 = shards.back();
+    args.quiet = true;
+    args.shard_index = k;
+    args.shard_count = 2;
+    std::ostringstream out, err;
+    ASSERT_EQ(run_command(args, out, err), kExitOk) << err.str();
+  }
+  // One byte in the middle of the second shard's HDF5 data.
+  {
+    std::fstream file(shards[1], std::ios::in | std::ios::out | std::ios::binary);
+    file.seekg(0, std::ios::end);
+    const std::streamoff middle = file.tellg() / 2;
+    file.seekg(middle);
+    const char byte = static_cast<char>(file.get());
+    file.seekp(middle);
+    file.put(static_cast<char>(byte ^ 0x5a));
+    ASSERT_TRUE(file.good());
+  }
+  const fs::path merged = dir / "merged.h5";
+  std::ostringstream out, err;
+  EXPECT_EQ(merge_command(merged.string(), shards, out, err), kExitInternal);
+  EXPECT_NE(err.str().find(shards[1]), std::string::npos) << err.str();
+  EXPECT_NE(err.str().find("corrupt"), std::string::npos) << err.str();
+  EXPECT_FALSE(fs::exists(merged));
+}
+
 TEST(ShardAndMerge, ShardArgumentIsValidated) {
   int k = 0, n = 0;
   EXPECT_TRUE(parse_shard("2/5", k, n));
@@ -418,6 +451,46 @@ TEST(CrashSafety, InterruptStopsCleanlyAndKeepsFinishedCases) {
   EXPECT_GT(file.cases.size(), 0u);
   EXPECT_LT(file.cases.size(), 16u);
   EXPECT_TRUE(fs::exists(interrupted.string() + ".journal"));
+}
+
+}  // namespace
+}  // namespace roverlab::app
+
+namespace roverlab::app {
+namespace {
+
+// A journal line edited into another well-formed record is refused by --resume: exit 3, naming
+// the journal and the line, saying to delete the journal (the run does not start).
+TEST(CrashSafety, EditedJournalLineIsRefusedOnResume) {
+  const test::ScratchDir scratch;
+  const fs::path& dir = scratch.path();
+  const fs::path output = dir / "out.h5";
+  const fs::path journal = dir / "out.h5.journal";
+  {
+    results::JournalWriter writer(journal, "0123456789abcdef", false);
+    for (std::int64_t id = 0; id < 2; ++id) {
+      results::JournalRecord record;
+      record.case_id = id;
+      record.metrics = {1.0, 2.0};
+      writer.append(record);
+    }
+  }
+  std::string text = read_text(journal);
+  const std::size_t line3 = text.find("\nC 1 ");
+  ASSERT_NE(line3, std::string::npos) << text;
+  text[line3 + 3] = '5';  // case 1 becomes case 5: still a well-formed line
+  std::ofstream(journal, std::ios::binary | std::ios::trunc) << text;
+
+  RunArguments args;
+  args.output_h5 = output.string();
+  args.resume = true;
+  args.quiet = true;
+  std::ostringstream out, err;
+  EXPECT_EQ(run_command(args, out, err), kExitInternal);
+  EXPECT_NE(err.str().find(journal.string()), std::string::npos) << err.str();
+  EXPECT_NE(err.str().find("corrupt at line 3"), std::string::npos) << err.str();
+  EXPECT_NE(err.str().find("delete the journal to start over"), std::string::npos) << err.str();
+  EXPECT_FALSE(fs::exists(output));
 }
 
 }  // namespace
