@@ -1,6 +1,9 @@
-// roverlab: the command-line program (CLI11). Subcommands: run, check, soils, bench.
-// Exit codes (DESIGN.md): 0 done; 1 done but some cases failed; 2 bad input; 3 internal/I-O.
+// roverlab: the command-line program (CLI11). Subcommands: run, merge, check, soils, diagnose,
+// bench. Exit codes: 0 done; 1 done but some cases failed, or interrupted; 2 bad input;
+// 3 internal/I-O.
+#include <cmath>
 #include <iostream>
+#include <string>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -10,6 +13,44 @@
 #include "app/run_command.hpp"
 #include "results_schema/hdf5_handle.hpp"
 #include "roverlab/version.hpp"
+
+namespace {
+
+// --max-cases: a whole number >= 1, refused with a short message naming what was found.
+const CLI::Validator kAtLeastOneCase(
+    [](std::string& text) -> std::string {
+      std::size_t used = 0;
+      long long value = 0;
+      try {
+        value = std::stoll(text, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != text.size() || value < 1) {
+        return "expected a whole number >= 1, found \"" + text + "\"";
+      }
+      return "";
+    },
+    "INT>=1");
+
+// --checkpoint-seconds: a finite number > 0 (not nan, not inf).
+const CLI::Validator kFinitePositiveSeconds(
+    [](std::string& text) -> std::string {
+      std::size_t used = 0;
+      double value = 0.0;
+      try {
+        value = std::stod(text, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != text.size() || !std::isfinite(value) || !(value > 0.0)) {
+        return "expected a finite number of seconds > 0, found \"" + text + "\"";
+      }
+      return "";
+    },
+    "SECONDS>0");
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace roverlab;
@@ -30,13 +71,13 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   run_cmd->add_option("--set", run.overrides, "override /json/pointer=VALUE before expansion");
   run_cmd->add_option("--max-cases", run.max_cases, "refuse studies with more cases")
-      ->check(CLI::PositiveNumber);
+      ->check(kAtLeastOneCase);
   run_cmd->add_flag("--quiet", run.quiet, "no progress on stderr");
   run_cmd->add_flag("--resume", run.resume,
                     "continue an interrupted run from OUT.h5.journal (same study and shard)");
   run_cmd->add_option("--checkpoint-seconds", run.checkpoint_s,
                       "least time between rewrites of the results file (default 30)")
-      ->check(CLI::PositiveNumber);
+      ->check(kFinitePositiveSeconds);
   std::string shard;
   run_cmd->add_option("--shard", shard, "run the K-th of N deterministic partitions (K/N)");
 
@@ -51,7 +92,7 @@ int main(int argc, char** argv) {
   check_cmd->add_option("file", check.study_file, "study JSON file")->required();
   check_cmd->add_option("--set", check.overrides, "override /json/pointer=VALUE");
   check_cmd->add_option("--max-cases", check.max_cases, "refuse studies with more cases")
-      ->check(CLI::PositiveNumber);
+      ->check(kAtLeastOneCase);
 
   bool soils_json = false;
   auto* soils_cmd = cli.add_subcommand("soils", "list the built-in soils with parameters and sources");
@@ -60,7 +101,7 @@ int main(int argc, char** argv) {
   app::DiagnoseArguments diag;
   auto* diag_cmd = cli.add_subcommand("diagnose",
                                       "explain where and why the model disagrees with measurements");
-  diag_cmd->add_option("--measured", diag.measured, "measured-data CSV (DESIGN.md format)");
+  diag_cmd->add_option("--measured", diag.measured, "measured-data CSV (docs/file-formats.md)");
   diag_cmd->add_option("--setup", diag.setup, "setup JSON (wheel, soil, calibrate, effects)");
   diag_cmd->add_option("--out", diag.out_dir, "output folder (diagnosis.json, report.md, *.png)");
   diag_cmd->add_flag("--selftest", diag.selftest,

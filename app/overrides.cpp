@@ -1,7 +1,22 @@
 // --set overrides (see overrides.hpp).
 #include "app/overrides.hpp"
 
+#include <cctype>
+#include <cstdlib>
+
 namespace roverlab::app {
+namespace {
+
+// Text that is a number to strtod as a whole (1e999, nan, inf, +5, .5, 0x10) but that the
+// JSON parser refused: meant as a number, not as a word.
+bool looks_numeric(const std::string& text) {
+  if (text.empty() || std::isspace(static_cast<unsigned char>(text[0]))) return false;
+  char* end = nullptr;
+  (void)std::strtod(text.c_str(), &end);
+  return end != nullptr && end != text.c_str() && *end == '\0';
+}
+
+}  // namespace
 
 void apply_overrides(input::Json& document, const std::vector<std::string>& overrides) {
   input::ErrorSink sink("--set");
@@ -16,8 +31,15 @@ void apply_overrides(input::Json& document, const std::vector<std::string>& over
     input::Json value;
     try {
       value = input::Json::parse(value_text);
-    } catch (const input::Json::parse_error&) {
-      value = value_text;  // a bare word such as a soil name
+    } catch (const input::Json::exception&) {
+      // A bare word such as a soil name is a string; a number JSON cannot hold (1e999
+      // overflows a double, nan, inf) is an error, as it is in the study file.
+      if (looks_numeric(value_text)) {
+        sink.add(pointer_text, "a finite JSON number (--set " + item + ")",
+                 "\"" + value_text + "\"");
+        continue;
+      }
+      value = value_text;
     }
     try {
       const input::Json::json_pointer pointer(pointer_text);

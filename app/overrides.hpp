@@ -9,9 +9,10 @@
 namespace roverlab::app {
 
 /// Applies each "POINTER=VALUE" to `document`. VALUE is parsed as JSON when it is valid JSON
-/// (numbers, true, arrays, objects, quoted strings), else taken as a plain string. The pointer's
-/// parent must exist. Errors (bad syntax, missing parent) are collected into InputErrors that
-/// name the --set argument.
+/// (numbers, true, arrays, objects, quoted strings), else taken as a plain string, unless it is
+/// a number JSON cannot hold (1e999, nan, inf: an error). The pointer's parent must exist.
+/// Errors (bad syntax, missing parent, such numbers) are collected into InputErrors that name
+/// the --set argument and the pointer.
 void apply_overrides(input::Json& document, const std::vector<std::string>& overrides);
 
 }  // namespace roverlab::app

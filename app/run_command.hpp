@@ -1,5 +1,5 @@
 // The run and check commands as functions (testable without a process): they return the exit
-// code of DESIGN.md (0 done, 1 some cases failed, 2 bad input, 3 internal or I/O error) and
+// code (0 done, 1 some cases failed or interrupted, 2 bad input, 3 internal or I/O error) and
 // print a one-screen summary to `out`, errors and progress to `err`.
 #pragma once
 
@@ -8,14 +8,16 @@
 #include <string>
 #include <vector>
 
+#include "sweep/batch_run.hpp"
+
 namespace roverlab::app {
 
-inline constexpr int kExitOk = 0;
-inline constexpr int kExitCasesFailed = 1;
-inline constexpr int kExitBadInput = 2;
-inline constexpr int kExitInternal = 3;
+inline constexpr int kExitOk = sweep::kExitOk;
+inline constexpr int kExitCasesFailed = sweep::kExitCasesFailed;
+inline constexpr int kExitBadInput = sweep::kExitBadInput;
+inline constexpr int kExitInternal = sweep::kExitInternal;
 
-/// Largest sweep run without --max-cases (DESIGN.md / issue 4).
+/// Largest sweep run without --max-cases.
 inline constexpr long long kDefaultMaxCases = 100000;
 
 struct RunArguments {

@@ -130,6 +130,15 @@ class DuplicateKeyFinder {
 }  // namespace
 
 Json parse_json_text(std::string_view text, const std::string& file) {
+  // A NUL byte ends the text for the JSON parser, which would accept what follows unread; and
+  // the text is stored verbatim (the results file's input_json): refused wherever it stands.
+  if (const std::size_t nul = text.find('\0'); nul != std::string_view::npos) {
+    const auto [line, column] = line_and_column(text, nul);
+    ErrorSink sink(file);
+    sink.add("", "a JSON text without NUL bytes",
+             "a NUL byte at line " + std::to_string(line) + ", column " + std::to_string(column));
+    sink.throw_if_any();
+  }
   try {
     DuplicateKeyFinder finder;
     Json document = Json::parse(text, std::ref(finder));

@@ -45,7 +45,7 @@ struct Range {
 [[nodiscard]] std::string format_number(double value);
 /// Line and column (1-based) of a byte offset in a text.
 [[nodiscard]] std::pair<int, int> line_and_column(std::string_view text, std::size_t offset);
-/// Parses JSON text; a syntax error becomes an InputError with line and column.
+/// Parses JSON text; a syntax error or a NUL byte becomes an InputError with line and column.
 [[nodiscard]] Json parse_json_text(std::string_view text, const std::string& file);
 
 /// Reads the members of one JSON object into struct fields. Absent optional members keep the

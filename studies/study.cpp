@@ -70,6 +70,12 @@ std::unique_ptr<Study> parse_study(const Json& document, const std::string& file
 }
 
 StudySource read_study_file(const std::filesystem::path& path) {
+  std::error_code error;
+  if (std::filesystem::is_directory(path, error)) {
+    ErrorSink sink(path.string());
+    sink.add("", "a readable JSON study file", "a directory");
+    sink.throw_if_any();
+  }
   std::ifstream stream(path, std::ios::binary);
   if (!stream) {
     ErrorSink sink(path.string());

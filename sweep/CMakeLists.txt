@@ -1,5 +1,5 @@
-# sweep: sweep files (expansion, the SweepStudy wrapper) and case scheduling on oneTBB
-# (resume and sharding come with issue 4).
-add_library(roverlab_sweep case_runner.cpp expansion.cpp sweep_study.cpp)
+# sweep: sweep files (expansion, the SweepStudy wrapper), case scheduling on oneTBB and the
+# batch run of a study to a results file (journal, resume, checkpoints, shards, CSV).
+add_library(roverlab_sweep case_runner.cpp expansion.cpp sweep_study.cpp batch_run.cpp)
 target_include_directories(roverlab_sweep PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(roverlab_sweep PUBLIC roverlab_studies PRIVATE TBB::tbb roverlab_rig)
+target_link_libraries(roverlab_sweep PUBLIC roverlab_studies roverlab_results PRIVATE TBB::tbb roverlab_rig)
