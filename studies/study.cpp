@@ -5,7 +5,6 @@
 #include <sstream>
 
 #include "studies/rover/rover_studies.hpp"
-#include "studies/rover/slope_climb.hpp"
 #include "studies/single_wheel/single_wheel.hpp"
 
 namespace roverlab::studies {
@@ -54,12 +53,7 @@ std::unique_ptr<Study> parse_study(const Json& document, const std::string& file
   if (it->is_string() && it->get<std::string>() == "single_wheel") {
     return parse_single_wheel(document, file);
   }
-  if (it->is_string() && it->get<std::string>() == "slope_climb") {
-    return parse_slope_climb(document, file);
-  }
-  for (const RoverStudyKind kind : {RoverStudyKind::max_slope, RoverStudyKind::obstacle,
-                                    RoverStudyKind::traverse, RoverStudyKind::point_turn,
-                                    RoverStudyKind::cross_hill}) {
+  for (const RoverStudyKind kind : kRoverStudyKinds) {
     if (it->is_string() && it->get<std::string>() == to_string(kind)) {
       return parse_rover_study(kind, document, file);
     }

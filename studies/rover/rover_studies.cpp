@@ -1,4 +1,4 @@
-// max_slope, obstacle, traverse, point_turn, cross_hill (see rover_studies.hpp).
+// slope_climb, max_slope, obstacle, traverse, point_turn, cross_hill (see rover_studies.hpp).
 // Blocks:
 //  [T1] reading and validation;
 //  [T2] columns (one metric table per kind: name, unit, description, value);
@@ -6,6 +6,8 @@
 #include "studies/rover/rover_studies.hpp"
 
 #include <algorithm>
+#include <array>
+#include <iterator>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -39,9 +41,13 @@ struct CaseData {
   double at_upper_bound = 0.0;
 };
 
+// Which values of a successful run make the case failed_nonfinite (slope_climb only).
+enum class FiniteCheck { none, finite, finite_or_nan };
+
 struct MetricDef {
   ColumnInfo info;
   std::function<double(const CaseData&, const RoverStudySpec&)> value;
+  FiniteCheck check = FiniteCheck::none;
 };
 
 double rim_speed(const RoverStudySpec& s) { return mean_rim_speed_m_s(s.common); }
@@ -64,13 +70,94 @@ std::vector<MetricDef> common_energy_metrics() {
        [](const CaseData& d, const RoverStudySpec&) { return d.run.simulated_time_s; }}};
 }
 
+// slope_climb: its own columns (SlopeClimbMetric order), every value finite unless it may be
+// NaN by definition (no travel, no wheel in contact, fewer than three wheels touching).
+std::vector<MetricDef> slope_climb_table() {
+  std::vector<MetricDef> m;
+  auto add = [&](std::string name, std::string unit, std::string text, FiniteCheck check,
+                 std::function<double(const RunMetrics&, double success)> f) {
+    m.push_back({{std::move(name), std::move(unit), std::move(text)},
+                 [f = std::move(f)](const CaseData& d, const RoverStudySpec&) {
+                   return f(d.run, d.success);
+                 },
+                 check});
+  };
+  constexpr FiniteCheck finite = FiniteCheck::finite;
+  constexpr FiniteCheck or_nan = FiniteCheck::finite_or_nan;
+  add("progress_m", "m",
+      "displacement of the rover's centre of mass along the upslope direction during the drive",
+      finite, [](const RunMetrics& r, double) { return r.progress_m; });
+  add("heading_travel_m", "m",
+      "displacement of the centre of mass along the commanded heading (in the slope plane)",
+      finite, [](const RunMetrics& r, double) { return r.heading_travel_m; });
+  add("lateral_drift_m", "m",
+      "displacement of the centre of mass in the plane, perpendicular to the heading (+ left)",
+      finite, [](const RunMetrics& r, double) { return r.lateral_drift_m; });
+  add("rim_travel_m", "m",
+      "nominal travel: driving, mean rim speed omega r x drive time; a gait, its planned body "
+      "travel (leg kinematics without slip)",
+      or_nan, [](const RunMetrics& r, double) { return r.rim_travel_m; });
+  add("travel_ratio", "-", "heading_travel_m / rim_travel_m (1 - run-average slip)", or_nan,
+      [](const RunMetrics& r, double) {
+        return r.rim_travel_m > 0.0 ? r.heading_travel_m / r.rim_travel_m : kNaN;
+      });
+  add("mean_slip", "-",
+      "driving: wheel slip (docs/model.md §1, backward drift gives s > 1) averaged over the "
+      "wheels driven forward and the steps of the last half; a gait: travel_slip",
+      or_nan, [](const RunMetrics& r, double) { return r.mean_slip; });
+  add("travel_slip", "-",
+      "1 - heading travel / nominal travel over the last half of the drive (body slip)", or_nan,
+      [](const RunMetrics& r, double) { return r.travel_slip; });
+  add("mean_sinkage_m", "m", "sinkage averaged over the wheels in contact, last half of the drive",
+      or_nan, [](const RunMetrics& r, double) { return r.mean_sinkage_m; });
+  add("max_sinkage_m", "m", "largest sinkage of any wheel at any step of the drive", finite,
+      [](const RunMetrics& r, double) { return r.max_sinkage_m; });
+  add("mean_speed_m_s", "m/s", "progress_m / drive time (mean speed along the slope)", finite,
+      [](const RunMetrics& r, double) { return r.progress_m / r.run_time_s; });
+  add("motor_work_J", "J",
+      "shaft work of all motors, integral tau omega dt (see electrical_energy_J for the "
+      "energy drawn)",
+      finite, [](const RunMetrics& r, double) { return r.shaft_work_J; });
+  add("work_per_metre_J_m", "J/m", "motor_work_J / heading_travel_m (NaN if the travel <= 0)",
+      or_nan, [](const RunMetrics& r, double) {
+        return r.heading_travel_m > 0.0 ? r.shaft_work_J / r.heading_travel_m : kNaN;
+      });
+  add("success", "-", "1 if heading_travel_m >= 0.5 rim_travel_m (the nominal travel), else 0",
+      finite, [](const RunMetrics&, double success) { return success; });
+  add("simulated_time_s", "s", "simulated time: settling + drive (time of failure if failed)",
+      finite, [](const RunMetrics& r, double) { return r.simulated_time_s; });
+  add("settle_displacement_m", "m",
+      "upslope displacement of the centre of mass while settling with the brakes on (< 0: "
+      "crept down)",
+      finite, [](const RunMetrics& r, double) { return r.settle_displacement_m; });
+  add("settle_speed_m_s", "m/s",
+      "creep speed of the centre of mass over the last half of the settling (0 if no settling)",
+      finite, [](const RunMetrics& r, double) { return r.settle_speed_m_s; });
+  add("slip_limited_fraction", "-",
+      "fraction of wheel-steps (last half) whose slip left the law's domain [-1, 1] and was "
+      "limited",
+      finite, [](const RunMetrics& r, double) { return r.slip_limited_fraction; });
+  add("electrical_energy_J", "J", "electrical energy drawn by all motors during the drive", finite,
+      [](const RunMetrics& r, double) { return r.electrical_energy_J; });
+  add("soil_dissipation_J", "J", "energy absorbed by the soil (minus the soil wrench's work)",
+      finite, [](const RunMetrics& r, double) { return r.soil_dissipation_J; });
+  add("mechanical_energy_change_J", "J", "potential + kinetic energy change of the rover", finite,
+      [](const RunMetrics& r, double) { return r.mechanical_energy_change_J; });
+  add("min_tipover_margin_deg", "deg",
+      "smallest force-angle tip-over margin during the drive (Papadopoulos & Rey 1996)", or_nan,
+      [](const RunMetrics& r, double) { return r.min_tipover_margin_rad * kDegPerRad; });
+  return m;
+}
+
 std::vector<MetricDef> metric_table(RoverStudyKind kind) {
+  if (kind == RoverStudyKind::slope_climb) return slope_climb_table();
   std::vector<MetricDef> m;
   auto add = [&](std::string name, std::string unit, std::string text,
                  std::function<double(const CaseData&, const RoverStudySpec&)> f) {
     m.push_back({{std::move(name), std::move(unit), std::move(text)}, std::move(f)});
   };
   switch (kind) {
+    case RoverStudyKind::slope_climb: break;
     case RoverStudyKind::max_slope:
       add("max_slope_deg", "deg",
           "largest slope climbed: speed-ratio interpolation inside the final bisection bracket",
@@ -195,24 +282,25 @@ std::vector<MetricDef> metric_table(RoverStudyKind kind) {
   return m;
 }
 
+constexpr std::size_t kKindCount = std::size(kRoverStudyKinds);
+
 const std::vector<MetricDef>& metrics_of(RoverStudyKind kind) {
-  static const std::vector<MetricDef> tables[] = {
-      metric_table(RoverStudyKind::max_slope), metric_table(RoverStudyKind::obstacle),
-      metric_table(RoverStudyKind::traverse), metric_table(RoverStudyKind::point_turn),
-      metric_table(RoverStudyKind::cross_hill)};
+  static const std::array<std::vector<MetricDef>, kKindCount> tables = [] {
+    std::array<std::vector<MetricDef>, kKindCount> t;
+    for (const RoverStudyKind k : kRoverStudyKinds) t[static_cast<std::size_t>(k)] = metric_table(k);
+    return t;
+  }();
   return tables[static_cast<std::size_t>(kind)];
 }
 
 const std::vector<ColumnInfo>& metric_columns_of(RoverStudyKind kind) {
-  static const auto make = [](RoverStudyKind k) {
-    std::vector<ColumnInfo> c;
-    for (const MetricDef& d : metrics_of(k)) c.push_back(d.info);
-    return c;
-  };
-  static const std::vector<ColumnInfo> tables[] = {
-      make(RoverStudyKind::max_slope), make(RoverStudyKind::obstacle),
-      make(RoverStudyKind::traverse), make(RoverStudyKind::point_turn),
-      make(RoverStudyKind::cross_hill)};
+  static const std::array<std::vector<ColumnInfo>, kKindCount> tables = [] {
+    std::array<std::vector<ColumnInfo>, kKindCount> t;
+    for (const RoverStudyKind k : kRoverStudyKinds) {
+      for (const MetricDef& d : metrics_of(k)) t[static_cast<std::size_t>(k)].push_back(d.info);
+    }
+    return t;
+  }();
   return tables[static_cast<std::size_t>(kind)];
 }
 
@@ -220,6 +308,7 @@ const std::vector<ColumnInfo>& metric_columns_of(RoverStudyKind kind) {
 
 std::string_view to_string(RoverStudyKind kind) {
   switch (kind) {
+    case RoverStudyKind::slope_climb: return "slope_climb";
     case RoverStudyKind::max_slope: return "max_slope";
     case RoverStudyKind::obstacle: return "obstacle";
     case RoverStudyKind::traverse: return "traverse";
@@ -266,6 +355,7 @@ RoverStudySpec read_rover_study_spec(RoverStudyKind kind, const Json& document,
       reader.number("clearance_m", spec.clearance_m, Range::closed(0.0, 1.0), "m");
       break;
     }
+    case RoverStudyKind::slope_climb:
     case RoverStudyKind::cross_hill: {
       std::vector<double> slopes_deg;
       reader.number_list("slope_deg", slopes_deg,
@@ -328,7 +418,9 @@ RoverStudySpec read_rover_study_spec(RoverStudyKind kind, const Json& document,
              "force nothing resists the downhill slide of a rover across the slope",
              "the effect off");
   }
-  if (kind != RoverStudyKind::cross_hill) spec.slopes_rad = {0.0};
+  if (kind != RoverStudyKind::cross_hill && kind != RoverStudyKind::slope_climb) {
+    spec.slopes_rad = {0.0};
+  }
   sink.throw_if_any();
   return spec;
 }
@@ -370,6 +462,7 @@ Json RoverStudy::resolved() const {
       out["tolerance_m"] = spec_.tolerance_m;
       out["clearance_m"] = spec_.clearance_m;
       break;
+    case RoverStudyKind::slope_climb:
     case RoverStudyKind::cross_hill: {
       Json slopes = Json::array();
       for (const double rad : spec_.slopes_rad) slopes.push_back(rad * kDegPerRad);
@@ -389,13 +482,20 @@ std::size_t RoverStudy::case_count() const { return spec_.slopes_rad.size(); }
 
 Json RoverStudy::case_resolved(std::size_t i) const {
   Json out = resolved();
-  if (spec_.kind == RoverStudyKind::cross_hill) {
+  if (spec_.kind == RoverStudyKind::cross_hill || spec_.kind == RoverStudyKind::slope_climb) {
     out["slope_deg"] = Json::array({spec_.slopes_rad.at(i) * kDegPerRad});
   }
   return out;
 }
 
 const std::vector<ColumnInfo>& RoverStudy::parameter_columns() const {
+  static const std::vector<ColumnInfo> slope_climb = {
+      {"slope_deg", "deg", "inclination of the soil plane"},
+      {"heading_deg", "deg", "rover heading from the steepest ascent (0 uphill, 90 cross-hill)"},
+      {"wheel_speed_rad_s", "rad/s", "commanded drive-motor speed (mean over the wheels)"},
+      {"rim_speed_m_s", "m/s", "commanded rim speed omega r (mean over the wheels)"},
+      {"duration_s", "s", "driving time after settling"}};
+  if (spec_.kind == RoverStudyKind::slope_climb) return slope_climb;
   static const std::vector<ColumnInfo> columns = {
       {"slope_deg", "deg", "inclination of the soil plane (0 for the level studies)"},
       {"heading_deg", "deg", "rover heading from the steepest ascent"},
@@ -421,6 +521,23 @@ std::size_t RoverStudy::metric_index(std::string_view name) const {
 
 std::vector<CsvColumn> RoverStudy::csv_columns() const {
   using S = CsvColumn::Source;
+  if (spec_.kind == RoverStudyKind::slope_climb) {
+    auto metric = [](SlopeClimbMetric id) { return static_cast<std::size_t>(id); };
+    return {{"rover", S::label, 0},
+            {"soil", S::label, 1},
+            {"locomotion", S::label, 2},
+            {"slope_deg", S::parameter, 0},
+            {"heading_deg", S::parameter, 1},
+            {"rim_speed_m_s", S::parameter, 3},
+            {"progress_m", S::metric, metric(SlopeClimbMetric::progress_m)},
+            {"mean_slip", S::metric, metric(SlopeClimbMetric::mean_slip)},
+            {"travel_slip", S::metric, metric(SlopeClimbMetric::travel_slip)},
+            {"mean_sinkage_m", S::metric, metric(SlopeClimbMetric::mean_sinkage_m)},
+            {"max_sinkage_m", S::metric, metric(SlopeClimbMetric::max_sinkage_m)},
+            {"mean_speed_m_s", S::metric, metric(SlopeClimbMetric::mean_speed_m_s)},
+            {"motor_work_J", S::metric, metric(SlopeClimbMetric::motor_work_J)},
+            {"success", S::metric, metric(SlopeClimbMetric::success)}};
+  }
   std::vector<CsvColumn> c = {{"rover", S::label, 0},
                               {"soil", S::label, 1},
                               {"locomotion", S::label, 2},
@@ -431,6 +548,15 @@ std::vector<CsvColumn> RoverStudy::csv_columns() const {
 }
 
 std::vector<double> RoverStudy::case_parameters(std::size_t i) const {
+  if (spec_.kind == RoverStudyKind::slope_climb) {
+    // slope, heading, mean commanded motor speed, mean rim speed, duration.
+    double omega = 0.0;
+    const rover::ChassisSpec& c = spec_.common.rover.chassis;
+    for (const rover::WheelSpec& w : c.wheels) omega += spec_.common.drive.wheel_speed_rad_s(w.radius_m);
+    const double count = static_cast<double>(std::max<std::size_t>(c.wheels.size(), 1));
+    return {spec_.slopes_rad.at(i) * kDegPerRad, spec_.common.heading_rad * kDegPerRad,
+            omega / count, rim_speed(spec_), spec_.common.duration_s};
+  }
   return {spec_.slopes_rad.at(i) * kDegPerRad, spec_.common.heading_rad * kDegPerRad,
           spec_.kind == RoverStudyKind::point_turn ? 0.0 : rim_speed(spec_),
           spec_.common.duration_s};
@@ -466,7 +592,21 @@ CaseOutcome outcome_of(const CaseData& data, const RoverStudySpec& spec) {
   return o;
 }
 
+// A failed slope_climb case: every metric NaN but success (0) and the simulated time.
+CaseOutcome slope_climb_failure(CaseStatus status, std::string message, double simulated_time_s) {
+  CaseOutcome o;
+  o.status = status;
+  o.message = std::move(message);
+  o.metrics.assign(static_cast<std::size_t>(SlopeClimbMetric::count), kNaN);
+  o.metrics[static_cast<std::size_t>(SlopeClimbMetric::success)] = 0.0;
+  o.metrics[static_cast<std::size_t>(SlopeClimbMetric::simulated_time_s)] = simulated_time_s;
+  return o;
+}
+
 CaseOutcome internal_failure(const RoverStudySpec& spec, const std::string& what) {
+  if (spec.kind == RoverStudyKind::slope_climb) {
+    return slope_climb_failure(CaseStatus::failed_internal, "internal error: " + what, kNaN);
+  }
   CaseOutcome o;
   o.status = CaseStatus::failed_internal;
   o.message = "internal error: " + what;
@@ -481,6 +621,7 @@ CaseOutcome RoverStudy::run_case(std::size_t i) const {
     switch (spec_.kind) {
       case RoverStudyKind::max_slope: return run_max_slope();
       case RoverStudyKind::obstacle: return run_obstacle();
+      case RoverStudyKind::slope_climb: return run_slope_climb(spec_.slopes_rad.at(i));
       default: return run_single(spec_.slopes_rad.at(i));
     }
   } catch (const std::exception& error) {
@@ -504,6 +645,37 @@ CaseOutcome RoverStudy::run_single(double slope_rad) const {
     d.success = ok ? 1.0 : 0.0;
   }
   return outcome_of(d, spec_);
+}
+
+// slope_climb: one run; a failure or a non-finite value names the slope.
+CaseOutcome RoverStudy::run_slope_climb(double slope_rad) const {
+  const std::string where = " (slope " + input::format_number(slope_rad * kDegPerRad) + " deg)";
+  CaseData d;
+  RunOptions options;
+  options.slope_rad = slope_rad;
+  d.run = run_rover(spec_.common, options);
+  d.runs = 1;
+  if (d.run.status != rover::RoverStatus::ok) {
+    return slope_climb_failure(case_status(d.run.status), d.run.message + where,
+                               d.run.simulated_time_s);
+  }
+  d.success = d.run.heading_travel_m >=
+                      RoverStudyDefaults::kSlopeClimbTravelFraction * d.run.rim_travel_m
+                  ? 1.0
+                  : 0.0;
+  CaseOutcome o = outcome_of(d, spec_);
+  const std::vector<MetricDef>& defs = metrics_of(spec_.kind);
+  for (std::size_t k = 0; k < defs.size(); ++k) {
+    const double v = o.metrics[k];
+    const bool bad = (defs[k].check == FiniteCheck::finite && !std::isfinite(v)) ||
+                     (defs[k].check == FiniteCheck::finite_or_nan && std::isinf(v));
+    if (bad) {
+      return slope_climb_failure(CaseStatus::failed_nonfinite,
+                                 "non-finite metric " + defs[k].info.name + where,
+                                 d.run.simulated_time_s);
+    }
+  }
+  return o;
 }
 
 // max_slope: bisection on the slope with the banner's success criterion.

@@ -1,6 +1,16 @@
-// The rover study types beyond slope_climb (issue 3 item 6), all built on run_rover()
-// (rover_run.hpp, which lists the common keys):
+// The rover study types, all built on run_rover() (rover_run.hpp, which lists the common keys
+// and the run: build the rover, settle it with the brakes on, run the locomotion, measure) and
+// told apart by a table of metrics per type:
 //
+//  slope_climb progress, slip, sinkage, energy and success on each slope of "slope_deg"
+//              (numbers in [0, 45] deg; one case each) at "heading_deg" (default 0: straight
+//              uphill; the RCAST paper §2.3, Table 2). Success: travel along the heading
+//              >= 0.5 x the nominal travel (rim travel, or a gait's planned travel), i.e. a
+//              run-average slip <= 0.5. The braked settling before the run leaves the locked
+//              wheels creeping slowly down a slope, at a rate a longer settling does not
+//              remove (ExoTeR on es3_sand over the last second: 0.7 mm/s level, 2.7 mm/s at
+//              10 deg, 3.2 mm/s at 20 deg; slope_climb_test.cpp prints it), < 7 % of a
+//              0.05 m/s drive: reported as settle_displacement_m and settle_speed_m_s.
 //  max_slope   largest slope climbed (straight up, heading 0) by the design with its locomotion,
 //              found by bisection to "tolerance_deg" (default 0.25 deg) on [0, "max_deg"]
 //              (default 40). SUCCESS CRITERION at a slope: the run ends without failure and the
@@ -44,7 +54,11 @@
 
 namespace roverlab::studies {
 
-enum class RoverStudyKind { max_slope, obstacle, traverse, point_turn, cross_hill };
+enum class RoverStudyKind { slope_climb, max_slope, obstacle, traverse, point_turn, cross_hill };
+/// Every kind, in enum order.
+inline constexpr RoverStudyKind kRoverStudyKinds[] = {
+    RoverStudyKind::slope_climb, RoverStudyKind::max_slope,  RoverStudyKind::obstacle,
+    RoverStudyKind::traverse,    RoverStudyKind::point_turn, RoverStudyKind::cross_hill};
 [[nodiscard]] std::string_view to_string(RoverStudyKind kind);
 
 /// Tuned defaults of the study types, each with unit and reason (see the banner).
@@ -58,13 +72,43 @@ struct RoverStudyDefaults {
   static constexpr double kPointTurnYawRateDegS = 5.0;
   /// Cross-hill success: travel along the heading >= this fraction of the rim travel [-].
   static constexpr double kCrossHillTravelFraction = 0.5;
+  /// Slope-climb success: travel along the heading >= this fraction of the nominal travel [-]
+  /// (a run-average slip <= 0.5; for heading 0 that travel is the upslope progress).
+  static constexpr double kSlopeClimbTravelFraction = 0.5;
+};
+
+/// Metric columns of a slope_climb case, in order (RoverStudy::metric_columns).
+enum class SlopeClimbMetric : std::size_t {
+  progress_m,
+  heading_travel_m,
+  lateral_drift_m,
+  rim_travel_m,
+  travel_ratio,
+  mean_slip,
+  travel_slip,
+  mean_sinkage_m,
+  max_sinkage_m,
+  mean_speed_m_s,
+  motor_work_J,
+  work_per_metre_J_m,
+  success,
+  simulated_time_s,
+  settle_displacement_m,
+  settle_speed_m_s,
+  slip_limited_fraction,
+  electrical_energy_J,
+  soil_dissipation_J,
+  mechanical_energy_change_J,
+  min_tipover_margin_deg,
+  count,
 };
 
 /// The validated input of one of these study types.
 struct RoverStudySpec {
   RoverStudyKind kind = RoverStudyKind::max_slope;
   RoverCommon common{};
-  /// cross_hill: the slopes [rad]; traverse / point_turn / obstacle: {0}; max_slope: unused.
+  /// slope_climb, cross_hill: the slopes [rad]; traverse / point_turn / obstacle: {0};
+  /// max_slope: unused.
   std::vector<double> slopes_rad;
   double tolerance_deg = RoverStudyDefaults::kSlopeToleranceDeg;
   double max_deg = RoverStudyDefaults::kMaxSlopeDeg;
@@ -101,6 +145,7 @@ class RoverStudy final : public Study {
   [[nodiscard]] CaseOutcome run_max_slope() const;
   [[nodiscard]] CaseOutcome run_obstacle() const;
   [[nodiscard]] CaseOutcome run_single(double slope_rad) const;
+  [[nodiscard]] CaseOutcome run_slope_climb(double slope_rad) const;
 
   RoverStudySpec spec_;
   std::string input_file_;

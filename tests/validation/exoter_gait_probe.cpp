@@ -20,7 +20,7 @@
 #include "engine/rover/ode_rover.hpp"
 #include "engine/terrain/terrain.hpp"
 #include "studies/rover/rover_run.hpp"
-#include "studies/rover/slope_climb.hpp"
+#include "studies/rover/rover_studies.hpp"
 #include "studies/study.hpp"
 
 using namespace roverlab;
@@ -38,7 +38,7 @@ int main(int argc, char** argv) {
               {"duration_s", duration}, {"settle_time_s", 1.0}};
   if (argc > 4) doc.merge_patch(Json::parse(argv[4]));
   auto study = studies::parse_study(doc, "probe.json");
-  auto* sc = dynamic_cast<const studies::SlopeClimbStudy*>(study.get());
+  auto* sc = dynamic_cast<const studies::RoverStudy*>(study.get());
   const studies::RoverCommon& common = sc->spec().common;
   const rover::ChassisSpec& chassis = common.rover.chassis;
   const double slope = slope_deg * std::numbers::pi / 180.0;

@@ -40,7 +40,7 @@
 #include "engine/rover/ode_rover.hpp"
 #include "engine/terramechanics/builtin_soils.hpp"
 #include "studies/rover/rover_studies.hpp"
-#include "studies/rover/slope_climb.hpp"
+#include "studies/rover/rover_studies.hpp"
 #include "studies/study.hpp"
 
 namespace roverlab::studies {

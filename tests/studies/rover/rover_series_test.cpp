@@ -30,7 +30,6 @@
 
 #include "studies/rover/rover_run.hpp"
 #include "studies/rover/rover_studies.hpp"
-#include "studies/rover/slope_climb.hpp"
 #include "studies/study.hpp"
 #include "sweep/sweep_study.hpp"
 #include "tests/support/study_errors.hpp"

@@ -1,5 +1,5 @@
-// Tests of the slope-climb study (studies/rover/slope_climb.hpp). parse_slope_climb is called
-// directly (the study dispatch of studies/study.cpp is registered separately).
+// Tests of the slope-climb study (the slope_climb entry of studies/rover/rover_studies.hpp),
+// parsed through the study dispatch (parse_study).
 //
 //  - SlipRisesWithSlopeExoterOnEs3Sand: ExoTeR (built-in, smooth wheels) on es3_sand at
 //    0/2/4/6 deg (climbable) and 10/15/20 deg (the ExoTeR test slopes, data/README.md):
@@ -28,7 +28,7 @@
 #include <thread>
 #include <vector>
 
-#include "studies/rover/slope_climb.hpp"
+#include "studies/rover/rover_studies.hpp"
 
 namespace roverlab::studies {
 namespace {
@@ -66,7 +66,7 @@ Json exoter_study(const Json& slopes, double duration_s = 10.0) {
 
 std::vector<std::string> pointers(const Json& doc) {
   try {
-    (void)parse_slope_climb(doc, "test.json");
+    (void)parse_study(doc, "test.json");
   } catch (const input::InputErrors& e) {
     std::vector<std::string> p;
     for (const input::InputError& err : e.errors()) {
@@ -84,7 +84,7 @@ bool contains(const std::vector<std::string>& v, const std::string& s) {
 
 TEST(SlopeClimb, SlipRisesWithSlopeExoterOnEs3Sand) {
   const std::vector<double> slopes{0, 2, 4, 6, 10, 15, 20};
-  const auto study = parse_slope_climb(exoter_study(slopes), "test.json");
+  const auto study = parse_study(exoter_study(slopes), "test.json");
   std::vector<double> wall;
   const std::vector<CaseOutcome> out = run_all(*study, 2, &wall);
   // ExoTeR measured average slip, normal driving (data/exoter_wheel_walking_gradeability.csv).
@@ -120,7 +120,7 @@ TEST(SlopeClimb, SlipRisesWithSlopeExoterOnEs3Sand) {
 }
 
 TEST(SlopeClimb, LevelProgressIsRimTravelTimesOneMinusSlip) {
-  const auto study = parse_slope_climb(exoter_study(0.0), "test.json");
+  const auto study = parse_study(exoter_study(0.0), "test.json");
   const CaseOutcome o = study->run_case(0);
   ASSERT_EQ(o.status, CaseStatus::ok) << o.message;
   const double rim = metric(o, M::rim_travel_m);
@@ -139,7 +139,7 @@ TEST(SlopeClimb, LevelProgressIsRimTravelTimesOneMinusSlip) {
 }
 
 TEST(SlopeClimb, SameCaseTwiceIsBitIdentical) {
-  const auto study = parse_slope_climb(exoter_study(Json::array({4.0, 4.0}), 2.0), "test.json");
+  const auto study = parse_study(exoter_study(Json::array({4.0, 4.0}), 2.0), "test.json");
   const std::vector<CaseOutcome> parallel = run_all(*study, 2);
   const CaseOutcome sequential = study->run_case(0);
   for (const CaseOutcome* o : {&parallel[0], &parallel[1], &sequential}) {
@@ -154,7 +154,7 @@ TEST(SlopeClimb, SameCaseTwiceIsBitIdentical) {
 TEST(SlopeClimb, SinkageBeyondAxleIsAStatus) {
   Json doc = exoter_study(10.0, 1.0);
   doc["soil"] = {{"base", "es3_sand"}, {"k_c", 0.0}, {"k_phi", 100.0}};
-  const auto study = parse_slope_climb(doc, "test.json");
+  const auto study = parse_study(doc, "test.json");
   const CaseOutcome o = study->run_case(0);
   EXPECT_EQ(o.status, CaseStatus::failed_no_equilibrium);
   EXPECT_NE(o.message.find("sinkage_beyond_axle"), std::string::npos) << o.message;
@@ -204,7 +204,7 @@ TEST(SlopeClimb, BadInputGivesPointers) {
   Json grousers = exoter_study(10.0);
   grousers["effects"] = {{"grousers", Json::object()}};  // smooth built-in wheels
   EXPECT_TRUE(contains(pointers(grousers), "/effects/grousers"));
-  EXPECT_NO_THROW((void)parse_slope_climb(exoter_study(Json::array({0.0, 45.0})), "ok.json"));
+  EXPECT_NO_THROW((void)parse_study(exoter_study(Json::array({0.0, 45.0})), "ok.json"));
 }
 
 TEST(SlopeClimb, ExampleFileParses) {
@@ -212,7 +212,7 @@ TEST(SlopeClimb, ExampleFileParses) {
   ASSERT_TRUE(file);
   std::stringstream text;
   text << file.rdbuf();
-  const auto study = parse_slope_climb(input::parse_json_text(text.str(), "example"), "example");
+  const auto study = parse_study(input::parse_json_text(text.str(), "example"), "example");
   EXPECT_EQ(study->case_count(), 5u);
   EXPECT_EQ(study->type(), "slope_climb");
 }
@@ -220,7 +220,7 @@ TEST(SlopeClimb, ExampleFileParses) {
 TEST(SlopeClimb, ColumnsAndResolved) {
   Json doc = exoter_study(Json::array({0.0, 12.5}));
   doc["wheels"] = {{"grousers", {{"count", 12}, {"height_m", 0.004}, {"tread_ratio", 0.1}}}};
-  const auto study = parse_slope_climb(doc, "test.json");
+  const auto study = parse_study(doc, "test.json");
   std::set<std::string> headers;
   for (const CsvColumn& c : study->csv_columns()) {
     headers.insert(c.header);
@@ -251,7 +251,7 @@ TEST(SlopeClimb, ColumnsAndResolved) {
   again.erase("rover_design");
   again.erase("soil_name");
   again.erase("locomotion_name");
-  Json reparsed = parse_slope_climb(again, "resolved")->resolved();
+  Json reparsed = parse_study(again, "resolved")->resolved();
   EXPECT_EQ(reparsed["soil_name"], "custom");  // a resolved soil is its parameters
   reparsed.erase("soil_name");
   Json expected = r;
