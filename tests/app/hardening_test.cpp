@@ -3,7 +3,8 @@
 // file, the advice on a left-over journal, an output directory that cannot be written, bounds
 // of --max-cases and --checkpoint-seconds, --set values JSON cannot hold, and NUL bytes in the
 // study file. Each must be refused before any case runs, with exit 2 (bad input) or 3 (I/O),
-// and the same answer from `check` as from `run`.
+// and the same answer from `check` as from `run`; and a CSV summary that fails after the run
+// must say that the results file is complete.
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -15,6 +16,7 @@
 
 #include "app/run_command.hpp"
 #include "results_schema/journal.hpp"
+#include "results_schema/results_file.hpp"
 #include "studies/study.hpp"
 #include "tests/support/child_process.hpp"
 #include "tests/support/scratch_dir.hpp"
@@ -148,6 +150,37 @@ TEST(Hardening, AnUnwritableOutputIsFoundBeforeTheFirstCase) {
     EXPECT_FALSE(fs::exists(h5));
     expect_nothing_written(h5);
   }
+}
+
+// The CSV summary failing after every case ran (its temporary on a full device): exit 3, and
+// the message says what holds: OUT.h5 is this run's complete file (not "at an old checkpoint"),
+// and --resume writes the summary without running a case again.
+TEST(Hardening, ACsvThatFailsAfterTheRunLeavesACompleteResultsFileAndSaysSo) {
+  ASSERT_TRUE(fs::exists("/dev/full"));
+  const test::ScratchDir scratch;
+  const fs::path study = write_study(scratch);
+  const fs::path h5 = scratch.path() / "r.h5";
+  const fs::path csv = scratch.path() / "r.csv";
+  fs::create_symlink("/dev/full", csv.string() + ".tmp");
+  const std::vector<std::string> command = {"run", study.string(), "-o", h5.string(), "--csv",
+                                            csv.string(), "--quiet"};
+  const Ran ran = roverlab(scratch, command);
+  EXPECT_EQ(ran.exit_code, kExitInternal) << ran.err;
+  EXPECT_NE(ran.err.find("roverlab: cannot write results: "), std::string::npos) << ran.err;
+  EXPECT_EQ(ran.err.find("checkpoint"), std::string::npos) << ran.err;
+  EXPECT_NE(ran.err.find(h5.string() + " holds every finished case of this run; the CSV summary "
+                         "was not written"),
+            std::string::npos)
+      << ran.err;
+  EXPECT_EQ(results::read_results(h5).cases.size(), 7U);
+  EXPECT_FALSE(fs::exists(csv));
+  EXPECT_FALSE(fs::exists(fs::symlink_status(csv.string() + ".tmp")));  // only the link went
+  std::vector<std::string> resume = command;
+  resume.push_back("--resume");
+  const Ran resumed = roverlab(scratch, resume);
+  EXPECT_EQ(resumed.exit_code, kExitOk) << resumed.err;
+  EXPECT_TRUE(fs::exists(csv));
+  EXPECT_FALSE(fs::exists(h5.string() + ".journal"));
 }
 
 TEST(Hardening, MaxCasesAndCheckpointSecondsAreValidatedWithAShortMessage) {
