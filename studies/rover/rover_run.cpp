@@ -2,7 +2,8 @@
 // Blocks:
 //  [R1] the common keys: reading, cross-checks, resolved JSON;
 //  [R2] geometry helpers: rover mechanical energy, tip-over margin, chassis attitude;
-//  [R3] the run: build, settle braked, run the locomotion, measure (and record the series).
+//  [R3] the run monitor: the run phase's measurements, step by step;
+//  [R4] the run: build, settle braked, run the locomotion, measure (and record the series).
 #include "studies/rover/rover_run.hpp"
 
 #include <Eigen/Dense>
@@ -10,6 +11,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 
 #include "engine/terrain/terrain_json.hpp"
 #include "engine/terramechanics/units.hpp"
@@ -183,7 +185,7 @@ std::vector<ColumnInfo> rover_series_columns(std::size_t wheel_count) {
       {"yaw_rad", "rad",
        "chassis yaw about the plane normal since the start of the run (+ left, unwrapped)"},
       {"mean_slip", "-",
-       "wheel slip (MODEL.md §1, not limited; backward drift gives s > 1) averaged over the "
+       "wheel slip (docs/model.md §1, not limited; backward drift gives s > 1) averaged over the "
        "wheels in contact driven forward; NaN if none (point turn)"},
       {"mean_sinkage_m", "m", "sinkage averaged over the wheels in contact; NaN if none"},
       {"wheels_in_contact", "-", "number of wheels touching the soil"},
@@ -197,7 +199,7 @@ std::vector<ColumnInfo> rover_series_columns(std::size_t wheel_count) {
     const std::string wheel = "wheel" + std::to_string(w);
     const std::string which = "wheel " + std::to_string(w) + " (of the chassis's \"wheels\"): ";
     columns.push_back({wheel + "_slip", "-",
-                       which + "slip ratio the wheel-soil law was evaluated at (MODEL.md §1, in "
+                       which + "slip ratio the wheel-soil law was evaluated at (docs/model.md §1, in "
                                "the wheel's direction of travel, limited to [-1, 1]; 0 out of "
                                "contact or held by static friction)"});
     columns.push_back({wheel + "_sinkage_m", "m", which + "sinkage (0 out of contact)"});
@@ -328,7 +330,7 @@ int root_body(const rover::ChassisSpec& c) {
   return 0;
 }
 
-// Slip of a wheel driven forward (rim speed > 0) for the metrics (MODEL.md §1 with the carrier
+// Slip of a wheel driven forward (rim speed > 0) for the metrics (docs/model.md §1 with the carrier
 // speed v signed along the wheel heading): driving form 1 - v/(omega r) when omega r >= v, skid
 // form omega r / v - 1 otherwise; a carrier drifting backwards gives s > 1, not clamped, so the
 // mean is continuous in the inputs.
@@ -341,6 +343,133 @@ double metric_slip(const rover::WheelState& w, double radius_m) {
 }  // namespace
 
 // [R3] One run.
+// [R3] The run monitor.
+RunMonitor::RunMonitor(RunMonitorSetup setup, const terrain::Terrain& ground,
+                       const Vector3d& com_settled_m, const Matrix3d& settled_axes)
+    : setup_(std::move(setup)),
+      ground_(&ground),
+      half_step_(setup_.run_steps / 2),
+      com_settled_(com_settled_m),
+      com_half_(com_settled_m),
+      yaw_previous_(0.0),
+      min_margin_rad_(std::numeric_limits<double>::infinity()) {
+  yaw_previous_ = yaw_of(settled_axes);
+  contacts_.reserve(setup_.wheel_radii_m.size());
+}
+
+bool RunMonitor::attitude_due(long k) const {
+  return k % kSlowSampleSteps == 0 || k == setup_.run_steps - 1;
+}
+
+double RunMonitor::yaw_of(const Matrix3d& axes) const {
+  const Vector3d x_t = ground_->to_terrain(axes.col(0));
+  return std::atan2(x_t.y(), x_t.x());
+}
+
+double RunMonitor::yaw_since_start_rad(const Matrix3d& axes) const {
+  double turn = yaw_of(axes) - yaw_previous_;
+  while (turn > std::numbers::pi) turn -= 2.0 * std::numbers::pi;
+  while (turn < -std::numbers::pi) turn += 2.0 * std::numbers::pi;
+  return yaw_unwrapped_ + turn;
+}
+
+void RunMonitor::begin_step(long k, double planned_m, const Vector3d& com_m) {
+  // A gait's planned advance, integrated like the motion.
+  planned_m_ += planned_m;
+  if (k >= half_step_) planned_half_m_ += planned_m;
+  max_rise_m_ = std::max(max_rise_m_, (com_m - com_settled_).dot(setup_.normal));
+  contacts_.clear();
+}
+
+void RunMonitor::add_wheel(long k, std::size_t w, const rover::WheelState& ws) {
+  const double r = setup_.wheel_radii_m[w];
+  soil_work_J_ += ws.soil_power_W * setup_.time_step_s;
+  if (ws.in_contact) {
+    max_sinkage_m_ = std::max(max_sinkage_m_, ws.contact.sinkage_m);
+    contacts_.push_back(eig(ws.centre_m) - r * setup_.normal);
+  }
+  // Last half only: wheel-step counts, sinkage and slip of the wheels in contact.
+  if (k < half_step_) return;
+  ++wheel_steps_;
+  if (!ws.in_contact) return;
+  ++contact_count_;
+  sinkage_sum_ += ws.contact.sinkage_m;
+  if (ws.slip_limited) ++limited_count_;
+  if (ws.angular_speed_rad_s * r > 0.0 && !setup_.point_turn) {
+    slip_sum_ += metric_slip(ws, r);
+    ++slip_count_;
+  }
+}
+
+void RunMonitor::end_step(long k, const Vector3d& com_m, const Matrix3d* axes) {
+  // The state after step half_step - 1 is the one the last half starts from.
+  if (k + 1 == half_step_) com_half_ = com_m;
+  if (axes == nullptr) return;
+  const Vector3d& n = setup_.normal;
+  max_pitch_rad_ = std::max(max_pitch_rad_, std::abs(std::asin(std::clamp(axes->col(0).dot(n), -1.0, 1.0))));
+  max_roll_rad_ = std::max(max_roll_rad_, std::abs(std::asin(std::clamp(axes->col(1).dot(n), -1.0, 1.0))));
+  const double yaw = yaw_of(*axes);
+  double delta = yaw - yaw_previous_;
+  while (delta > std::numbers::pi) delta -= 2.0 * std::numbers::pi;
+  while (delta < -std::numbers::pi) delta += 2.0 * std::numbers::pi;
+  yaw_unwrapped_ += delta;
+  yaw_previous_ = yaw;
+  // Fewer than three wheels on the ground after the rover stood on three or more: it is
+  // tipping (a rover on a plane keeps its wheels down); counted as margin 0.
+  if (contacts_.size() >= 3) stood_on_three_ = true;
+  const double margin = contacts_.size() < 3 && stood_on_three_
+                            ? 0.0
+                            : tipover_margin_rad(contacts_, com_m, *ground_);
+  if (std::isfinite(margin)) min_margin_rad_ = std::min(min_margin_rad_, margin);
+}
+
+RunMetrics RunMonitor::finish(const Vector3d& com_end) const {
+  RunMetrics out;
+  const double dt = setup_.time_step_s;
+  const double run_time_s = static_cast<double>(setup_.run_steps) * dt;
+  const double half_time_s = static_cast<double>(setup_.run_steps - half_step_) * dt;
+  const Vector3d& ascent = setup_.ascent;
+  const Vector3d& heading = setup_.heading;
+  const Vector3d left = setup_.normal.cross(heading);
+  const Vector3d displacement = com_end - com_settled_;
+  out.progress_m = displacement.dot(ascent);
+  out.heading_travel_m = displacement.dot(heading);
+  out.lateral_drift_m = displacement.dot(left);
+  // Downhill direction perpendicular to the heading, in the plane: -ascent with its heading
+  // component removed (zero for a rover heading straight up or down).
+  Vector3d downhill = -(ascent - ascent.dot(heading) * heading);
+  out.downhill_drift_m = downhill.norm() > 1e-12 ? displacement.dot(downhill.normalized()) : 0.0;
+  out.mean_speed_m_s = out.heading_travel_m / run_time_s;
+  out.last_half_speed_m_s = (com_end - com_half_).dot(heading) / half_time_s;
+  out.last_half_climb_speed_m_s = (com_end - com_half_).dot(ascent) / half_time_s;
+  const bool driving = setup_.driving;
+  const bool walking = setup_.walking;
+  const double rim_speed = setup_.rim_speed_m_s;
+  out.rim_travel_m = driving ? rim_speed * run_time_s : walking ? planned_m_ : 0.0;
+  out.last_half_nominal_speed_m_s =
+      driving ? rim_speed : walking ? planned_half_m_ / half_time_s : 0.0;
+  out.travel_slip = (driving || walking) && out.last_half_nominal_speed_m_s > 0.0
+                        ? 1.0 - out.last_half_speed_m_s / out.last_half_nominal_speed_m_s
+                        : kNaN;
+  out.run_time_s = run_time_s;
+  out.mean_slip = walking            ? out.travel_slip
+                  : slip_count_ > 0 ? slip_sum_ / static_cast<double>(slip_count_)
+                                    : kNaN;
+  out.mean_sinkage_m =
+      contact_count_ > 0 ? sinkage_sum_ / static_cast<double>(contact_count_) : kNaN;
+  out.max_sinkage_m = max_sinkage_m_;
+  out.yaw_change_rad = yaw_unwrapped_;
+  out.soil_dissipation_J = -soil_work_J_;
+  out.min_tipover_margin_rad = std::isfinite(min_margin_rad_) ? min_margin_rad_ : kNaN;
+  out.max_roll_rad = max_roll_rad_;
+  out.max_pitch_rad = max_pitch_rad_;
+  out.slip_limited_fraction =
+      static_cast<double>(limited_count_) / static_cast<double>(std::max(wheel_steps_, 1L));
+  out.max_com_rise_m = max_rise_m_;
+  return out;
+}
+
+// [R4] The run.
 RunMetrics run_rover(const RoverCommon& common, const RunOptions& options) {
   const rover::ChassisSpec& chassis = common.rover.chassis;
   terrain::TerrainFeatures features = common.terrain;
@@ -364,21 +493,17 @@ RunMetrics run_rover(const RoverCommon& common, const RunOptions& options) {
   rover::OdeRover rover(chassis, common.soil.parameters, common.effects, ground, settings,
                         placement);
 
-  // Directions in the slope plane (world axes): ascent a, heading h, left of the heading l.
+  // Directions in the slope plane (world axes): ascent a, heading h.
   const Vector3d ascent = ground.ascent();
   const Vector3d normal = ground.plane_normal();
   const Vector3d heading = std::cos(common.heading_rad) * ascent +
                            std::sin(common.heading_rad) * normal.cross(ascent);
-  const Vector3d left = normal.cross(heading);
   const int root = root_body(chassis);
 
   RunMetrics out;
   const double dt = common.time_step_s;
   const long settle_steps = std::lround(common.settle_time_s / dt);
   const long run_steps = std::max(2L, std::lround(common.duration_s / dt));
-  const long half_step = run_steps / 2;
-  const double run_time_s = static_cast<double>(run_steps) * dt;
-  const double half_time_s = static_cast<double>(run_steps - half_step) * dt;
   auto com = [&]() { return eig(rover.centre_of_mass_m()); };
   auto fail = [&](const char* phase) {
     out.status = rover.status();
@@ -398,8 +523,8 @@ RunMetrics run_rover(const RoverCommon& common, const RunOptions& options) {
     if (rover.step() != rover::RoverStatus::ok) return fail("settling");
   }
   const Vector3d com_settled = com();
-  out.settle_displacement_m = (com_settled - com_start).dot(ascent);
-  out.settle_speed_m_s =
+  const double settle_displacement_m = (com_settled - com_start).dot(ascent);
+  const double settle_speed_m_s =
       settle_steps > 0
           ? (com_settled - com_settle_half).norm() / (static_cast<double>(settle_steps - settle_half) * dt)
           : 0.0;
@@ -412,31 +537,19 @@ RunMetrics run_rover(const RoverCommon& common, const RunOptions& options) {
     const rover::Quaternion& q = s.bodies[static_cast<std::size_t>(root)].orientation;
     return Quaterniond(q.w, q.x, q.y, q.z).toRotationMatrix();
   };
-  auto yaw_of = [&](const Matrix3d& axes) {
-    const Vector3d x_t = ground.to_terrain(axes.col(0));
-    return std::atan2(x_t.y(), x_t.x());
-  };
-  double yaw_previous = yaw_of(chassis_axes(settled));
-  double yaw_unwrapped = 0.0;
-
-  double soil_work_J = 0.0;
-  double slip_sum = 0.0;
-  double sinkage_sum = 0.0;
-  long slip_count = 0;
-  long contact_count = 0;
-  long limited_count = 0;
-  long wheel_steps = 0;
-  double min_margin = std::numeric_limits<double>::infinity();
-  bool stood_on_three = false;
-  double max_roll = 0.0;
-  double max_pitch = 0.0;
-  double max_rise = 0.0;
-  Vector3d com_half = com_settled;
+  RunMonitorSetup setup;
+  setup.ascent = ascent;
+  setup.normal = normal;
+  setup.heading = heading;
+  for (const rover::WheelSpec& w : chassis.wheels) setup.wheel_radii_m.push_back(w.radius_m);
+  setup.time_step_s = dt;
+  setup.run_steps = run_steps;
+  setup.driving = loco.kind == locomotion::LocomotionSpec::Kind::drive;
+  setup.walking = loco.kind == locomotion::LocomotionSpec::Kind::gait;
+  setup.point_turn = loco.kind == locomotion::LocomotionSpec::Kind::point_turn;
+  setup.rim_speed_m_s = mean_rim_speed_m_s(common);
+  RunMonitor monitor(setup, ground, com_settled, chassis_axes(settled));
   const locomotion::GaitTimeline* timeline = controller.timeline();
-  double planned_m = 0.0;
-  double planned_half_m = 0.0;
-  std::vector<Vector3d> contacts;
-  contacts.reserve(chassis.wheels.size());
 
   // Series (banner): the state after run step j for j = 0, k, 2k, ...; nothing when off.
   const long every = common.series.every_n_steps;
@@ -451,10 +564,6 @@ RunMetrics run_rover(const RoverCommon& common, const RunOptions& options) {
     for (std::size_t b = 0; b < s.bodies.size(); ++b) {
       momentum += chassis.bodies[b].mass_kg * eig(s.bodies[b].com_velocity_m_s);
     }
-    // Yaw: the metric's unwrapped yaw plus the (small) turn since its last sample.
-    double turn = yaw_of(axes) - yaw_previous;
-    while (turn > std::numbers::pi) turn -= 2.0 * std::numbers::pi;
-    while (turn < -std::numbers::pi) turn += 2.0 * std::numbers::pi;
     double power_W = 0.0;
     for (const rover::JointState& joint : s.joints) power_W += joint.electrical_power_W;
     double slip_total = 0.0;
@@ -483,13 +592,14 @@ RunMetrics run_rover(const RoverCommon& common, const RunOptions& options) {
     set(RoverSeriesChannel::speed_m_s, momentum.dot(heading) / total_mass_kg);
     set(RoverSeriesChannel::roll_rad, std::asin(std::clamp(axes.col(1).dot(normal), -1.0, 1.0)));
     set(RoverSeriesChannel::pitch_rad, std::asin(std::clamp(axes.col(0).dot(normal), -1.0, 1.0)));
-    set(RoverSeriesChannel::yaw_rad, yaw_unwrapped + turn);
+    // Yaw: the metric's unwrapped yaw plus the (small) turn since its last sample.
+    set(RoverSeriesChannel::yaw_rad, monitor.yaw_since_start_rad(axes));
     set(RoverSeriesChannel::mean_slip, slipping > 0 ? slip_total / slipping : kNaN);
     set(RoverSeriesChannel::mean_sinkage_m, touching > 0 ? sinkage_total / touching : kNaN);
     set(RoverSeriesChannel::wheels_in_contact, static_cast<double>(touching));
     set(RoverSeriesChannel::electrical_power_W, power_W);
     set(RoverSeriesChannel::electrical_energy_J, rover.electrical_energy_J() - electrical0_J);
-    set(RoverSeriesChannel::soil_dissipation_J, -soil_work_J);
+    set(RoverSeriesChannel::soil_dissipation_J, -monitor.soil_work_J());
     for (std::size_t w = 0; w < chassis.wheels.size(); ++w) {
       const rover::WheelState& ws = rover.wheel_state(w);
       auto set_wheel = [&](RoverWheelChannel channel, double value) {
@@ -512,100 +622,38 @@ RunMetrics run_rover(const RoverCommon& common, const RunOptions& options) {
     record_sample(0);
   }
 
+  // Run: command, step, measure.
   for (long k = 0; k < run_steps; ++k) {
-    if (k == half_step) com_half = com();
     controller.update(rover, static_cast<double>(k) * dt);
-    if (timeline != nullptr) {
-      // Planned body speed at the step's midpoint (GaitTimeline), integrated like the motion.
-      const double planned = timeline->planned_body_speed_m_s((static_cast<double>(k) + 0.5) * dt) * dt;
-      planned_m += planned;
-      if (k >= half_step) planned_half_m += planned;
+    // Planned body speed at the step's midpoint (GaitTimeline).
+    const double planned_m =
+        timeline != nullptr
+            ? timeline->planned_body_speed_m_s((static_cast<double>(k) + 0.5) * dt) * dt
+            : 0.0;
+    if (rover.step() != rover::RoverStatus::ok) {
+      out.max_sinkage_m = monitor.max_sinkage_m();
+      out.settle_displacement_m = settle_displacement_m;
+      out.settle_speed_m_s = settle_speed_m_s;
+      return fail("running");
     }
-    if (rover.step() != rover::RoverStatus::ok) return fail("running");
-    const Vector3d c = com();
-    max_rise = std::max(max_rise, (c - com_settled).dot(normal));
-    contacts.clear();
-    for (std::size_t w = 0; w < chassis.wheels.size(); ++w) {
-      const rover::WheelState& ws = rover.wheel_state(w);
-      const double r = chassis.wheels[w].radius_m;
-      soil_work_J += ws.soil_power_W * dt;
-      if (ws.in_contact) {
-        out.max_sinkage_m = std::max(out.max_sinkage_m, ws.contact.sinkage_m);
-        contacts.push_back(eig(ws.centre_m) - r * normal);
-      }
-      if (k < half_step) continue;
-      ++wheel_steps;
-      if (!ws.in_contact) continue;
-      ++contact_count;
-      sinkage_sum += ws.contact.sinkage_m;
-      if (ws.slip_limited) ++limited_count;
-      if (ws.angular_speed_rad_s * r > 0.0 && loco.kind != locomotion::LocomotionSpec::Kind::point_turn) {
-        slip_sum += metric_slip(ws, r);
-        ++slip_count;
-      }
-    }
-    if (k % kSlowSampleSteps == 0 || k == run_steps - 1) {
-      const rover::RoverState s = rover.state();
-      const Matrix3d axes = chassis_axes(s);
-      max_pitch = std::max(max_pitch, std::abs(std::asin(std::clamp(axes.col(0).dot(normal), -1.0, 1.0))));
-      max_roll = std::max(max_roll, std::abs(std::asin(std::clamp(axes.col(1).dot(normal), -1.0, 1.0))));
-      double yaw = yaw_of(axes);
-      double delta = yaw - yaw_previous;
-      while (delta > std::numbers::pi) delta -= 2.0 * std::numbers::pi;
-      while (delta < -std::numbers::pi) delta += 2.0 * std::numbers::pi;
-      yaw_unwrapped += delta;
-      yaw_previous = yaw;
-      // Fewer than three wheels on the ground after the rover stood on three or more: it is
-      // tipping (a rover on a plane keeps its wheels down); counted as margin 0.
-      if (contacts.size() >= 3) stood_on_three = true;
-      const double margin = contacts.size() < 3 && stood_on_three
-                                ? 0.0
-                                : tipover_margin_rad(contacts, c, ground);
-      if (std::isfinite(margin)) min_margin = std::min(min_margin, margin);
-    }
+    std::optional<Matrix3d> axes;
+    if (monitor.attitude_due(k)) axes = chassis_axes(rover.state());
+    monitor.sample(k, planned_m, com(), [&](std::size_t w) -> const rover::WheelState& {
+      return rover.wheel_state(w);
+    }, axes ? &*axes : nullptr);
     if (every > 0 && (k + 1) % every == 0) record_sample(k + 1);
   }
   const rover::RoverState final_state = rover.state();
-  const Vector3d com_end = com();
-  const Vector3d displacement = com_end - com_settled;
+  CaseSeries recorded = std::move(out.series);
+  out = monitor.finish(com());
+  out.series = std::move(recorded);
   out.simulated_time_s = final_state.time_s;
-  out.progress_m = displacement.dot(ascent);
-  out.heading_travel_m = displacement.dot(heading);
-  out.lateral_drift_m = displacement.dot(left);
-  // Downhill direction perpendicular to the heading, in the plane: -ascent with its heading
-  // component removed (zero for a rover heading straight up or down).
-  Vector3d downhill = -(ascent - ascent.dot(heading) * heading);
-  out.downhill_drift_m = downhill.norm() > 1e-12 ? displacement.dot(downhill.normalized()) : 0.0;
-  out.mean_speed_m_s = out.heading_travel_m / run_time_s;
-  out.last_half_speed_m_s = (com_end - com_half).dot(heading) / half_time_s;
-  out.last_half_climb_speed_m_s = (com_end - com_half).dot(ascent) / half_time_s;
-  const bool driving = loco.kind == locomotion::LocomotionSpec::Kind::drive;
-  const bool walking = loco.kind == locomotion::LocomotionSpec::Kind::gait;
-  const double rim_speed = mean_rim_speed_m_s(common);
-  out.rim_travel_m = driving ? rim_speed * run_time_s : walking ? planned_m : 0.0;
-  out.last_half_nominal_speed_m_s =
-      driving ? rim_speed : walking ? planned_half_m / half_time_s : 0.0;
-  out.travel_slip = (driving || walking) && out.last_half_nominal_speed_m_s > 0.0
-                        ? 1.0 - out.last_half_speed_m_s / out.last_half_nominal_speed_m_s
-                        : kNaN;
-  out.run_time_s = run_time_s;
-  out.mean_slip = walking            ? out.travel_slip
-                  : slip_count > 0 ? slip_sum / static_cast<double>(slip_count)
-                                   : kNaN;
-  out.mean_sinkage_m =
-      contact_count > 0 ? sinkage_sum / static_cast<double>(contact_count) : kNaN;
-  out.yaw_change_rad = yaw_unwrapped;
+  out.settle_displacement_m = settle_displacement_m;
+  out.settle_speed_m_s = settle_speed_m_s;
   out.electrical_energy_J = rover.electrical_energy_J() - electrical0_J;
   out.shaft_work_J = rover.shaft_work_J() - work0_J;
   out.mechanical_energy_change_J =
       mechanical_energy_J(final_state, chassis, common.gravity_m_s2) - energy0_J;
-  out.soil_dissipation_J = -soil_work_J;
-  out.min_tipover_margin_rad = std::isfinite(min_margin) ? min_margin : kNaN;
-  out.max_roll_rad = max_roll;
-  out.max_pitch_rad = max_pitch;
-  out.slip_limited_fraction =
-      static_cast<double>(limited_count) / static_cast<double>(std::max(wheel_steps, 1L));
-  out.max_com_rise_m = max_rise;
   double rear = std::numeric_limits<double>::infinity();
   for (const rover::WheelState& ws : final_state.wheels) {
     rear = std::min(rear, ground.to_terrain(eig(ws.centre_m)).dot(ground.to_terrain(heading)));

@@ -47,6 +47,7 @@
 // the smallest over the edges and over the run.
 #pragma once
 
+#include <Eigen/Dense>
 #include <limits>
 #include <string>
 #include <vector>
@@ -196,7 +197,7 @@ struct RunMetrics {
   double rim_travel_m = 0.0;
   /// Nominal speed over the last half [m/s] (as rim_travel_m).
   double last_half_nominal_speed_m_s = 0.0;
-  /// Slip: driving, the wheel slip (MODEL.md §1, backward drift gives s > 1) of the wheels
+  /// Slip: driving, the wheel slip (docs/model.md §1, backward drift gives s > 1) of the wheels
   /// driven forward, averaged over wheels and the steps of the last half (NaN if none); a gait,
   /// the body slip travel_slip (the slip of the ExoTeR wheel-walking trials: achieved over
   /// planned travel). NaN for the point turn.
@@ -238,6 +239,91 @@ struct RunOptions {
   double slope_rad = 0.0;
   /// Extra rigid obstacles (obstacle study), in the terrain frame.
   std::vector<terrain::RigidBox> extra_obstacles;
+};
+
+/// What a RunMonitor needs to know of the run beforehand.
+struct RunMonitorSetup {
+  /// World directions: the steepest ascent in the plane, the plane normal, and the heading
+  /// (unit vectors; the heading in the plane).
+  Eigen::Vector3d ascent = Eigen::Vector3d::UnitX();
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d heading = Eigen::Vector3d::UnitX();
+  /// Radius of each wheel [m], in the chassis' wheel order.
+  std::vector<double> wheel_radii_m;
+  double time_step_s = 0.0;
+  /// Steps of the run phase [-], >= 2 (its last half starts at run_steps / 2).
+  long run_steps = 2;
+  /// The nominal travel: driving (the rim speed), a gait (its planned advance), or neither
+  /// (the point turn, which also has no wheel slip).
+  bool driving = true;
+  bool walking = false;
+  bool point_turn = false;
+  double rim_speed_m_s = 0.0;
+};
+
+/// The measurements of run_rover's run phase (the banner's metrics): fed with each run step in
+/// order, then finish() gives the RunMetrics that follow from the motion alone (everything
+/// but the status, simulated time, settling, energies drawn by the motors, the rear wheel and
+/// the series, which run_rover adds). The slow metrics (attitude, tip-over margin) are sampled
+/// on the steps attitude_due() names.
+class RunMonitor {
+ public:
+  /// `ground` must outlive the monitor. com_settled_m and settled_axes: the settled state the
+  /// run phase starts from (chassis axes: columns x forward, y left, z up, world frame).
+  RunMonitor(RunMonitorSetup setup, const terrain::Terrain& ground,
+             const Eigen::Vector3d& com_settled_m, const Eigen::Matrix3d& settled_axes);
+
+  /// Whether step k's sample takes the chassis axes (every tenth step and the last).
+  [[nodiscard]] bool attitude_due(long k) const;
+  /// After run step k (0, 1, ... in order): the gait's planned advance over the step [m] (0 if
+  /// not walking), the centre of mass, each wheel's state (wheel_at(w) for w in wheel order),
+  /// and the chassis axes when attitude_due(k) (else null).
+  template <class WheelAt>
+  void sample(long k, double planned_m, const Eigen::Vector3d& com_m, WheelAt&& wheel_at,
+              const Eigen::Matrix3d* axes) {
+    begin_step(k, planned_m, com_m);
+    for (std::size_t w = 0; w < setup_.wheel_radii_m.size(); ++w) add_wheel(k, w, wheel_at(w));
+    end_step(k, com_m, axes);
+  }
+  /// Yaw about the plane normal since the start of the run [rad] (+ left, unwrapped) of a
+  /// chassis with `axes`: the last attitude sample's plus the turn since.
+  [[nodiscard]] double yaw_since_start_rad(const Eigen::Matrix3d& axes) const;
+  /// Work of the soil wrench on the wheels so far [J] (< 0 when the soil absorbs energy).
+  [[nodiscard]] double soil_work_J() const { return soil_work_J_; }
+  /// Largest sinkage of any wheel in contact so far [m].
+  [[nodiscard]] double max_sinkage_m() const { return max_sinkage_m_; }
+  /// The metrics of the motion, the run ending with the centre of mass at com_end_m.
+  [[nodiscard]] RunMetrics finish(const Eigen::Vector3d& com_end_m) const;
+
+ private:
+  void begin_step(long k, double planned_m, const Eigen::Vector3d& com_m);
+  void add_wheel(long k, std::size_t w, const rover::WheelState& ws);
+  void end_step(long k, const Eigen::Vector3d& com_m, const Eigen::Matrix3d* axes);
+  [[nodiscard]] double yaw_of(const Eigen::Matrix3d& axes) const;
+
+  RunMonitorSetup setup_;
+  const terrain::Terrain* ground_;
+  long half_step_;
+  Eigen::Vector3d com_settled_;
+  Eigen::Vector3d com_half_;
+  double yaw_previous_;
+  double yaw_unwrapped_ = 0.0;
+  double planned_m_ = 0.0;
+  double planned_half_m_ = 0.0;
+  double soil_work_J_ = 0.0;
+  double max_sinkage_m_ = 0.0;
+  double max_rise_m_ = 0.0;
+  double slip_sum_ = 0.0;
+  double sinkage_sum_ = 0.0;
+  long slip_count_ = 0;
+  long contact_count_ = 0;
+  long limited_count_ = 0;
+  long wheel_steps_ = 0;
+  double min_margin_rad_;
+  bool stood_on_three_ = false;
+  double max_roll_rad_ = 0.0;
+  double max_pitch_rad_ = 0.0;
+  std::vector<Eigen::Vector3d> contacts_;  // of the current step
 };
 
 /// One run (see the banner). Never throws for a physical failure (status + message); throws

@@ -5,3 +5,6 @@ roverlab_add_test(rover_studies_test
   SOURCES slope_climb_test.cpp rover_studies_test.cpp rover_series_test.cpp
   LIBS roverlab_studies roverlab_rover roverlab_sweep
   LABELS validation)
+
+# The run monitor of run_rover on synthetic steps (no simulation: a unit test).
+roverlab_add_test(rover_run_monitor_test SOURCES run_monitor_test.cpp LIBS roverlab_studies)
