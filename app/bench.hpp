@@ -1,4 +1,4 @@
-// `roverlab bench`: the speed figures of DESIGN.md, measured like `openssl speed` (median of
+// `roverlab bench`: the speed figures of docs/architecture.md, measured like `openssl speed` (median of
 // repeated timed batches on one thread; the machine may be shared, so the median is quoted).
 #pragma once
 

@@ -1,5 +1,5 @@
 // `roverlab diagnose`: the sim-to-real gap diagnosis on measured data, or its self-test on
-// synthetic data with a withheld effect. Exit codes as DESIGN.md (0, 2 bad input, 3 I/O).
+// synthetic data with a withheld effect. Exit codes as the other commands (0, 2 bad input, 3 I/O).
 #pragma once
 
 #include <optional>

@@ -81,10 +81,6 @@ StudySource read_study_file(const std::filesystem::path& path) {
   return {path.string(), text.str()};
 }
 
-std::unique_ptr<Study> load_study(const StudySource& source) {
-  return parse_study(input::parse_json_text(source.text, source.path), source.path);
-}
-
 StudySource default_study_source() { return {"<built-in default>", kDefaultStudy}; }
 
 }  // namespace roverlab::studies

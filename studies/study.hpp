@@ -75,8 +75,6 @@ struct StudySource {
 /// Parses and validates a study document; throws input::InputErrors listing every error.
 [[nodiscard]] std::unique_ptr<Study> parse_study(const input::Json& document,
                                                  const std::string& file);
-/// Reads, parses and validates a study file (unreadable file: InputErrors too).
-[[nodiscard]] std::unique_ptr<Study> load_study(const StudySource& source);
 /// Reads a file's text; throws input::InputErrors naming the file if it cannot be read.
 [[nodiscard]] StudySource read_study_file(const std::filesystem::path& path);
 /// The built-in default study (the quick start's main job).

@@ -405,7 +405,7 @@ Json axis_json(const SweepAxis& axis) {
   return {{"pointer", axis.pointer}, {"values", axis.values}};
 }
 
-// Unit of a swept number from its key (DESIGN.md: dimensional keys carry their unit).
+// Unit of a swept number from its key (docs/architecture.md: dimensional keys carry their unit).
 std::string unit_of_key(const std::string& key) {
   static constexpr std::array<std::pair<std::string_view, std::string_view>, 14> kSuffixes = {{
       {"_kg_m3", "kg/m^3"}, {"_N_m3", "N/m^3"}, {"_Ns_m", "N s/m"}, {"_m_s", "m/s"},

@@ -1,4 +1,4 @@
-// Sweep files (issue 4): a study file plus a "sweep" member that turns one study into many.
+// Sweep files: a study file plus a "sweep" member that turns one study into many.
 //
 //   "sweep": {
 //     "grid":   [axis, ...],            every combination of the axes' values (product)

@@ -1,4 +1,4 @@
-// A sweep as one Study: the cases of every sweep point, one after the other (issue 4).
+// A sweep as one Study: the cases of every sweep point, one after the other.
 //
 // Sweep point j (expansion.hpp) is parsed with studies::parse_study into an inner study of the
 // base type; the sweep's cases are the concatenation over points of the inner studies' cases

@@ -7,10 +7,8 @@
 #include "engine/rover/chassis.hpp"
 
 #include <cmath>
-#include <fstream>
 #include <map>
 #include <numbers>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -584,18 +582,6 @@ ChassisSpec read_chassis(const Json& document, const std::string& file,
   }
   sink.throw_if_any();
   return chassis;
-}
-
-ChassisSpec read_chassis_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    ErrorSink sink(path);
-    sink.add("", "a readable JSON file", "a file that cannot be opened");
-    sink.throw_if_any();
-  }
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return read_chassis(input::parse_json_text(buffer.str(), path), path);
 }
 
 }  // namespace roverlab::rover

@@ -209,7 +209,5 @@ struct ChassisSpec {
 /// @throws input::InputErrors with every reading and validate() error (file, JSON Pointer).
 [[nodiscard]] ChassisSpec read_chassis(const input::Json& document, const std::string& file,
                                        const std::string& pointer = "");
-/// Reads a chassis file (parse_json_text + read_chassis).
-[[nodiscard]] ChassisSpec read_chassis_file(const std::string& path);
 
 }  // namespace roverlab::rover

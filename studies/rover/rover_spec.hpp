@@ -1,8 +1,8 @@
-// Input pieces shared by the rover study types (slope_climb now; max_slope, obstacle, traverse
-// later): the rover (a built-in design by name, with an optional grouser override of every
-// wheel), the drive command, and the numerical settings of the rover world. Each is read with
-// the strict field readers (common/json_fields.hpp): every error at once, with its JSON Pointer,
-// unknown keys listed with the valid ones.
+// Input pieces shared by the rover study types (rover_studies.hpp): the rover (a built-in
+// design by name, with an optional grouser override of every wheel), the drive command, and the
+// numerical settings of the rover world. Each is read with the strict field readers
+// (common/json_fields.hpp): every error at once, with its JSON Pointer, unknown keys listed
+// with the valid ones.
 //
 // JSON forms (SI; the unit is in the key):
 //   "rover":  "<built-in design name>"            (engine/rover/builtin_designs.hpp)

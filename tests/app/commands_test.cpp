@@ -190,7 +190,7 @@ TEST(Binary, ExitCodesAndVersion) {
 namespace roverlab::app {
 namespace {
 
-// Results must not depend on the thread count (DESIGN.md): the same study on 1, 2 and 4
+// Results must not depend on the thread count (docs/architecture.md): the same study on 1, 2 and 4
 // threads writes identical case datasets (everything but provenance) and an identical CSV file.
 TEST(RunCommand, ResultsDoNotDependOnThreadCount) {
   const std::string dynamic_study = std::string(ROVERLAB_SOURCE_DIR) + "/studies/examples/single_wheel_cmu_smooth.json";

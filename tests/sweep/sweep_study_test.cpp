@@ -26,7 +26,7 @@ using input::InputErrors;
 using studies::CaseStatus;
 using studies::SingleWheelMetric;
 
-// The limit of `roverlab run` without --max-cases (app/run_command.hpp, issue 4).
+// The limit of `roverlab run` without --max-cases (app/run_command.hpp).
 constexpr long long kDefaultMaxCases = 100000;
 
 const fs::path kExample =
@@ -169,7 +169,7 @@ TEST(SweepStudy, EveryCaseOfTheExampleRunsWithFiniteMetrics) {
 
 TEST(SweepStudy, GrousersRaiseDrawbarPullInTheSweep) {
   // The swept grouser count reaches the model: at every radius, soil and slip the 18-grouser
-  // wheel pulls more than the smooth one (grouser thrust, MODEL.md §4 grousers).
+  // wheel pulls more than the smooth one (grouser thrust, docs/model.md §4 grousers).
   const auto study = parse_study_or_sweep(load(kExample), kExample.string(), kDefaultMaxCases);
   const std::size_t dp = metric(SingleWheelMetric::drawbar_pull_N);
   for (std::size_t group = 0; group < 6; ++group) {  // (radius, soil)
