@@ -223,6 +223,14 @@ bool parse_shard(const std::string& text, int& index, int& count) {
 
 int merge_command(const std::string& output, const std::vector<std::string>& shards,
                   std::ostream& out, std::ostream& err) {
+  // The merged file must not overwrite a shard (by path or file identity).
+  for (const std::string& shard : shards) {
+    if (sweep::same_file(output, shard)) {
+      err << "roverlab merge: the merged file '" << output << "' and the shard file '" << shard
+          << "' are the same file: writing one would destroy the other; give each its own name\n";
+      return kExitBadInput;
+    }
+  }
   try {
     const results::MergeSummary summary = results::merge_results(output, shards);
     out << "merged " << shards.size() << " shard files: " << summary.cases << " cases into "

@@ -6,6 +6,7 @@
 #include "sweep/batch_run.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -78,18 +79,6 @@ void remove_partial_file(const fs::path& path) {
   }
 }
 
-// [B2] Two paths name the same file: the same existing file (hard links, symbolic links,
-// "a/../b"), or the same path once the existing part is resolved (for files still to come).
-bool same_file(const fs::path& a, const fs::path& b) {
-  std::error_code error;
-  if (fs::exists(a, error) && fs::exists(b, error) && fs::equivalent(a, b, error)) return true;
-  const fs::path ca = fs::weakly_canonical(fs::absolute(a, error), error);
-  if (error) return false;
-  const fs::path cb = fs::weakly_canonical(fs::absolute(b, error), error);
-  if (error) return false;
-  return ca == cb;
-}
-
 struct NamedPath {
   std::string role;
   fs::path path;
@@ -160,6 +149,17 @@ BatchOutcome refused(int code, std::string message) {
 }
 
 }  // namespace
+
+// [B2] By file identity first, then by resolved path.
+bool same_file(const fs::path& a, const fs::path& b) {
+  std::error_code error;
+  if (fs::exists(a, error) && fs::exists(b, error) && fs::equivalent(a, b, error)) return true;
+  const fs::path ca = fs::weakly_canonical(fs::absolute(a, error), error);
+  if (error) return false;
+  const fs::path cb = fs::weakly_canonical(fs::absolute(b, error), error);
+  if (error) return false;
+  return ca == cb;
+}
 
 fs::path journal_path_of(const fs::path& output_h5) { return output_h5.string() + ".journal"; }
 

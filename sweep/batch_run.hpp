@@ -98,6 +98,10 @@ struct BatchOutcome {
                                      const BatchOptions& options,
                                      const std::function<void(const BatchProgress&)>& progress = {});
 
+/// Whether two paths name the same file: the same existing file (hard or symbolic links,
+/// "a/../b"), or the same path once its existing part is resolved (a file still to come).
+[[nodiscard]] bool same_file(const std::filesystem::path& a, const std::filesystem::path& b);
+
 /// OUT.h5.journal.
 [[nodiscard]] std::filesystem::path journal_path_of(const std::filesystem::path& output_h5);
 

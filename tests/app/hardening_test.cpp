@@ -84,6 +84,28 @@ TEST(Hardening, AnOutputThatIsTheStudyFileOrTheOtherOutputIsRefused) {
   }
 }
 
+// The same class in `merge`: the merged file may not be one of the shards.
+TEST(Hardening, AMergedFileThatIsAShardIsRefused) {
+  const test::ScratchDir scratch;
+  const fs::path study = write_study(scratch);
+  const std::string d = scratch.path().string() + "/";
+  for (const char* k : {"1", "2"}) {
+    const Ran ran = roverlab(scratch, {"run", study.string(), "-o", d + "p" + k + ".h5", "--shard",
+                                       std::string(k) + "/2", "--quiet"});
+    ASSERT_EQ(ran.exit_code, kExitOk) << ran.err;
+  }
+  const std::string before = text_of(d + "p1.h5");
+  fs::create_hard_link(d + "p2.h5", d + "p2_link.h5");
+  for (const std::string& merged : {d + "p1.h5", d + "./p1.h5", d + "p2_link.h5"}) {
+    SCOPED_TRACE(merged);
+    const Ran ran = roverlab(scratch, {"merge", merged, d + "p1.h5", d + "p2.h5"});
+    EXPECT_EQ(ran.exit_code, kExitBadInput) << ran.err;
+    EXPECT_NE(ran.err.find("are the same file"), std::string::npos) << ran.err;
+  }
+  EXPECT_EQ(text_of(d + "p1.h5"), before);
+  EXPECT_EQ(roverlab(scratch, {"merge", d + "all.h5", d + "p1.h5", d + "p2.h5"}).exit_code, kExitOk);
+}
+
 TEST(Hardening, ADirectoryAsTheStudyFileIsNamedSo) {
   const test::ScratchDir scratch;
   const fs::path dir = scratch.path() / "a_folder.json";
