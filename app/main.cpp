@@ -1,6 +1,6 @@
 // roverlab: the command-line program (CLI11). Subcommands: run, merge, check, soils, diagnose,
-// bench. Exit codes: 0 done; 1 done but some cases failed, or interrupted; 2 bad input;
-// 3 internal/I-O.
+// bench. Exit codes (docs/architecture.md): 0 done; 1 done but some cases failed, or
+// interrupted; 2 bad input; 3 internal/I-O.
 #include <cmath>
 #include <iostream>
 #include <string>
@@ -101,7 +101,8 @@ int main(int argc, char** argv) {
   app::DiagnoseArguments diag;
   auto* diag_cmd = cli.add_subcommand("diagnose",
                                       "explain where and why the model disagrees with measurements");
-  diag_cmd->add_option("--measured", diag.measured, "measured-data CSV (docs/file-formats.md)");
+  diag_cmd->add_option("--measured", diag.measured,
+                       "measured-data CSV (format: docs/file-formats.md)");
   diag_cmd->add_option("--setup", diag.setup, "setup JSON (wheel, soil, calibrate, effects)");
   diag_cmd->add_option("--out", diag.out_dir, "output folder (diagnosis.json, report.md, *.png)");
   diag_cmd->add_flag("--selftest", diag.selftest,

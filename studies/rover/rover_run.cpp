@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <numbers>
 #include <optional>
 
@@ -144,6 +145,24 @@ void check_rover_common(const RoverCommon& common, ErrorSink& sink) {
   }
 }
 
+std::shared_ptr<const rover::RoverModel> make_rover_model(const RoverCommon& common) {
+  const rover::ChassisSpec& chassis = common.rover.chassis;
+  rover::RoverSettings settings{};
+  settings.time_step_s = common.time_step_s;
+  settings.gravity_m_s2 = common.gravity_m_s2;
+  settings.nodes_per_region = common.model.nodes_per_region;
+  if (common.brake_held_joints) {
+    locomotion::LocomotionSpec loco = common.locomotion;
+    loco.speed_m_s = mean_rim_speed_m_s(common);
+    const locomotion::LocomotionController controller(chassis, loco);
+    for (int j : controller.held_joints()) {
+      settings.rigid_joints.push_back(chassis.joints[static_cast<std::size_t>(j)].name);
+    }
+  }
+  return std::make_shared<const rover::RoverModel>(chassis, common.soil.parameters, common.effects,
+                                                   settings);
+}
+
 void write_rover_common(const RoverCommon& common, Json& out) {
   if (!common.description.empty()) out["description"] = common.description;
   write_rover_design(common.rover, out);
@@ -161,6 +180,10 @@ void write_rover_common(const RoverCommon& common, Json& out) {
   out["time_step_s"] = common.time_step_s;
   out["gravity_m_s2"] = common.gravity_m_s2;
   out["effects"] = effects_json(common.effects);
+  if (const std::string note = rover_grouser_effect_note(common.rover.chassis, common.effects);
+      !note.empty()) {
+    write_notes({note}, out);
+  }
   Json model = Json::object();
   FieldWriter m(model);
   ModelSettings settings = common.model;
@@ -476,21 +499,12 @@ RunMetrics run_rover(const RoverCommon& common, const RunOptions& options) {
   for (const terrain::RigidBox& box : options.extra_obstacles) features.obstacles.push_back(box);
   const terrain::Terrain ground(terrain::Plane{options.slope_rad, 0.0}, features,
                                 common.effects.multipass);
-  rover::RoverSettings settings{};
-  settings.time_step_s = common.time_step_s;
-  settings.gravity_m_s2 = common.gravity_m_s2;
-  settings.nodes_per_region = common.model.nodes_per_region;
   locomotion::LocomotionSpec loco = common.locomotion;
   loco.speed_m_s = mean_rim_speed_m_s(common);
   locomotion::LocomotionController controller(chassis, loco);
-  if (common.brake_held_joints) {
-    for (int j : controller.held_joints()) {
-      settings.rigid_joints.push_back(chassis.joints[static_cast<std::size_t>(j)].name);
-    }
-  }
   rover::RoverPlacement placement{};
   placement.yaw_rad = common.heading_rad;
-  rover::OdeRover rover(chassis, common.soil.parameters, common.effects, ground, settings,
+  rover::OdeRover rover(common.rover_model ? common.rover_model : make_rover_model(common), ground,
                         placement);
 
   // Directions in the slope plane (world axes): ascent a, heading h.

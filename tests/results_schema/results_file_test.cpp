@@ -40,7 +40,7 @@ fs::path test_output_root() {
 ResultsHeader sample_header() {
   ResultsHeader header;
   header.study_type = "single_wheel";
-  header.input_path = "studies/examples/single_wheel.json";
+  header.input_path = "studies/examples/single_wheel_table4.json";
   header.input_json = "{\n  \"study\": \"single_wheel\",\n  \"soil\": \"GRC-1\"\n}\n";
   header.resolved_json = R"({"study":"single_wheel","wheel":{"radius_m":0.25,"width_m":0.15}})";
   header.parameter_columns = {{"slip", "-", "longitudinal slip ratio"},
@@ -885,8 +885,9 @@ TEST_F(ResultsFileTest, CountsThatDoNotAddUpToTheSamplesAreRejected) {
   }
 }
 
-// A file of schema version 1, as the version 1 writer (commit 58029e1) wrote it for the
-// built-in default study (tests/data/results/README.md), still reads: no series.
+// A file of schema version 1, as the version 1 writer (commit 58029e1) wrote it for that
+// commit's built-in default study, the Table 4 single wheel (tests/data/results/README.md),
+// still reads: no series.
 TEST_F(ResultsFileTest, Version1FileStillReads) {
   const fs::path path =
       fs::path(ROVERLAB_SOURCE_DIR) / "tests/data/results/v1_default_study.h5";

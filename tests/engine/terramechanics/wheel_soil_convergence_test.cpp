@@ -1,11 +1,11 @@
-// Cross-check of the wheel–soil quadrature (MODEL.md §3): the engine's fixed-node
+// Cross-check of the wheel–soil quadrature (docs/model.md §3): the engine's fixed-node
 // Gauss–Legendre rule against an independent composite-Simpson reference written here straight
-// from the MODEL.md §3 formulas (no engine internals), for the baseline model (no effects).
+// from the docs/model.md §3 formulas (no engine internals), for the baseline model (no effects).
 //
 // The reference integrates over [theta_r, theta_f] with a uniform composite Simpson rule of
 // kReferenceIntervals intervals; the reference is itself checked against twice the intervals.
-// The node-count sweep prints the worst relative error per Gauss–Legendre node count so that
-// kDefaultNodesPerRegion (constants.hpp) can be justified from the numbers.
+// The node-count sweep prints and asserts the worst relative error per Gauss–Legendre node
+// count, which justifies kDefaultNodesPerRegion (constants.hpp).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -34,7 +34,7 @@ using test::lunar_like_soil;
 using test::table4_sand_rho1600;
 using test::wheel_of;
 
-// MODEL.md §3 target: the default rule agrees with a converged reference to 0.1 %.
+// docs/model.md §3 target: the default rule agrees with a converged reference to 0.1 %.
 constexpr double kDefaultRuleRelativeTolerance = 1e-3;
 // Simpson intervals of the reference and of its own convergence check. The uniform composite
 // Simpson rule converges only like h^(1+n) on the (theta_f - theta)^n endpoint behaviour of the
@@ -43,7 +43,7 @@ constexpr double kDefaultRuleRelativeTolerance = 1e-3;
 // < 1e-5 on every grid point, so 16000 is the reference (cost: ~0.5 s for the whole grid).
 constexpr int kReferenceIntervals = 16000;
 constexpr int kCheckIntervals = 8000;
-// MODEL.md §3's suggested pair: reported for all soils, asserted to 1e-5 only for the n >= 1
+// docs/model.md §3's suggested pair: reported for all soils, asserted to 1e-5 only for the n >= 1
 // soils, where the endpoint behaviour is mild enough for it.
 constexpr int kModelReferenceIntervals = 4000;
 constexpr int kModelCoarseIntervals = 2000;
@@ -89,7 +89,7 @@ struct Integrals {
   double torque_Nm = 0.0;
 };
 
-// MODEL.md §3, written out independently of the engine, integrated by composite Simpson with
+// docs/model.md §3, written out independently of the engine, integrated by composite Simpson with
 // `intervals` (even) uniform intervals on [theta_r, theta_f].
 Integrals simpson_reference(const WheelGeometry& wheel, const SoilParameters& soil,
                             double sinkage_m, double slip, int intervals) {
@@ -258,14 +258,19 @@ TEST(WheelSoilConvergence, DefaultRuleMatchesSimpsonReference) {
   RecordProperty("default_rule_worst_relative_error", format_error(worst.worst));
 }
 
-// A report, not a per-N assertion: the table is what justifies kDefaultNodesPerRegion.
-TEST(WheelSoilConvergence, NodeCountSweepReport) {
+// The table that justifies kDefaultNodesPerRegion, asserted: the worst error falls with the
+// node count until it reaches the reference's own accuracy (kReferenceSelfConsistencyTolerance,
+// below which the sweep cannot tell errors apart), every count from the default up meets the
+// 0.1 % target with the desired margin, and the smallest count that does is not above the
+// default.
+TEST(WheelSoilConvergence, NodeCountSweepConvergesAndJustifiesTheDefault) {
   const std::vector<SoilCase> cases = soil_cases();
   const std::vector<GridPoint> points = grid(cases);
   std::vector<Integrals> references;
   for (const GridPoint& p : points) references.push_back(reference_at(p, kReferenceIntervals));
 
   int smallest_with_margin = 0;
+  double previous_worst = std::numeric_limits<double>::infinity();
   for (const int nodes : kSweepNodeCounts) {
     const GaussLegendreRule rule(nodes);
     Deviation worst;
@@ -289,10 +294,20 @@ TEST(WheelSoilConvergence, NodeCountSweepReport) {
     if (smallest_with_margin == 0 && worst.worst * kDesiredMargin <= kDefaultRuleRelativeTolerance) {
       smallest_with_margin = nodes;
     }
+    EXPECT_LE(worst.worst, std::max(previous_worst, kReferenceSelfConsistencyTolerance))
+        << "N=" << nodes << ": the error grew with the node count above the reference's accuracy";
+    if (nodes >= kDefaultNodesPerRegion) {
+      EXPECT_LE(worst.worst * kDesiredMargin, kDefaultRuleRelativeTolerance)
+          << "N=" << nodes << " misses 0.1 % with margin " << kDesiredMargin << " at "
+          << worst.where;
+    }
+    previous_worst = worst.worst;
   }
   std::cout << "[convergence] smallest swept N meeting 0.1 % with margin " << kDesiredMargin
             << ": " << (smallest_with_margin > 0 ? std::to_string(smallest_with_margin) : "none")
             << " (default kDefaultNodesPerRegion = " << kDefaultNodesPerRegion << ")\n";
+  EXPECT_GT(smallest_with_margin, 0);
+  EXPECT_LE(smallest_with_margin, kDefaultNodesPerRegion);
 }
 
 }  // namespace

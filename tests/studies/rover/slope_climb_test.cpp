@@ -87,7 +87,8 @@ TEST(SlopeClimb, SlipRisesWithSlopeExoterOnEs3Sand) {
   const auto study = parse_study(exoter_study(slopes), "test.json");
   std::vector<double> wall;
   const std::vector<CaseOutcome> out = run_all(*study, 2, &wall);
-  // ExoTeR measured average slip, normal driving (data/exoter_wheel_walking_gradeability.csv).
+  // ExoTeR measured average slip, normal driving
+  // (data/exoter/exoter_wheel_walking_gradeability.csv).
   const std::vector<std::pair<double, double>> measured{{0, 0.05}, {10, 0.336}, {15, 0.688},
                                                         {20, 0.894}};
   for (std::size_t i = 0; i < out.size(); ++i) {
@@ -201,9 +202,14 @@ TEST(SlopeClimb, BadInputGivesPointers) {
   EXPECT_TRUE(contains(r, "/soil"));
   EXPECT_TRUE(contains(r, "/duration_s"));
 
+  // Grousers without a height under the grousers effect; on the smooth built-in wheels the
+  // effect is no error (it contributes nothing, and the resolved study notes it).
   Json grousers = exoter_study(10.0);
-  grousers["effects"] = {{"grousers", Json::object()}};  // smooth built-in wheels
+  grousers["effects"] = {{"grousers", Json::object()}};
+  grousers["wheels"] = {{"grousers", {{"count", 18}, {"tread_ratio", 0.1}}}};
   EXPECT_TRUE(contains(pointers(grousers), "/effects/grousers"));
+  grousers.erase("wheels");
+  EXPECT_TRUE(pointers(grousers).empty());
   EXPECT_NO_THROW((void)parse_study(exoter_study(Json::array({0.0, 45.0})), "ok.json"));
 }
 
