@@ -429,8 +429,10 @@ void RunMonitor::end_step(long k, const Vector3d& com_m, const Matrix3d* axes) {
   if (k + 1 == half_step_) com_half_ = com_m;
   if (axes == nullptr) return;
   const Vector3d& n = setup_.normal;
-  max_pitch_rad_ = std::max(max_pitch_rad_, std::abs(std::asin(std::clamp(axes->col(0).dot(n), -1.0, 1.0))));
-  max_roll_rad_ = std::max(max_roll_rad_, std::abs(std::asin(std::clamp(axes->col(1).dot(n), -1.0, 1.0))));
+  const double pitch = std::asin(std::clamp(axes->col(0).dot(n), -1.0, 1.0));
+  const double roll = std::asin(std::clamp(axes->col(1).dot(n), -1.0, 1.0));
+  max_pitch_rad_ = std::max(max_pitch_rad_, std::abs(pitch));
+  max_roll_rad_ = std::max(max_roll_rad_, std::abs(roll));
   const double yaw = yaw_of(*axes);
   double delta = yaw - yaw_previous_;
   while (delta > std::numbers::pi) delta -= 2.0 * std::numbers::pi;

@@ -44,10 +44,17 @@ Ran roverlab(const test::ScratchDir& scratch, const std::vector<std::string>& ar
   return ran;
 }
 
-// The built-in default study (7 quick cases) as a file in the scratch directory.
+// The Table 4 single-wheel example (7 quick cases).
+std::string table4_text() {
+  return studies::read_study_file(fs::path(ROVERLAB_SOURCE_DIR) /
+                                  "studies/examples/single_wheel_table4.json")
+      .text;
+}
+
+// That study as a file in the scratch directory.
 fs::path write_study(const test::ScratchDir& scratch, const std::string& name = "s.json") {
   const fs::path path = scratch.path() / name;
-  std::ofstream(path, std::ios::binary) << studies::default_study_source().text;
+  std::ofstream(path, std::ios::binary) << table4_text();
   return path;
 }
 
@@ -262,7 +269,7 @@ TEST(Hardening, SetValuesThatAreNoFiniteJsonNumbersAreBadInput) {
   }
   // The file with the same value: exit 2 with a pointer too.
   const fs::path in_file = scratch.path() / "big.json";
-  std::string text = studies::default_study_source().text;
+  std::string text = table4_text();
   const std::string key = "\"vertical_load_N\":";
   const auto at = text.find(key);
   ASSERT_NE(at, std::string::npos);
@@ -283,7 +290,7 @@ TEST(Hardening, SetValuesThatAreNoFiniteJsonNumbersAreBadInput) {
 // naming the file and the position, found at load time (no case runs, no file is written).
 TEST(Hardening, NulBytesInTheStudyFileAreBadInputForCheckAndRun) {
   const test::ScratchDir scratch;
-  const std::string text = studies::default_study_source().text;
+  const std::string text = table4_text();
   const auto quote = text.find("\"study\"");
   ASSERT_NE(quote, std::string::npos);
   std::string inside = text;

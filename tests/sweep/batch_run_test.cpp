@@ -27,26 +27,31 @@ namespace {
 namespace fs = std::filesystem;
 using input::Json;
 
-// The built-in default study: 7 quasi-static single-wheel cases (well under a second).
+// The Table 4 single-wheel example: 7 quasi-static cases (well under a second).
 constexpr std::size_t kDefaultStudyCases = 7;
+
+studies::StudySource table4_source() {
+  return studies::read_study_file(std::filesystem::path(ROVERLAB_SOURCE_DIR) /
+                                  "studies/examples/single_wheel_table4.json");
+}
 
 struct Loaded {
   BatchInput input;
   std::unique_ptr<studies::Study> study;
 };
 
-Loaded default_study() {
-  const studies::StudySource source = studies::default_study_source();
+Loaded quick_study() {
+  const studies::StudySource source = table4_source();
   Loaded loaded{{source.path, source.text}, nullptr};
   loaded.study = parse_study_or_sweep(input::parse_json_text(source.text, source.path),
                                       source.path, 1000);
   return loaded;
 }
 
-// The default study in dynamic mode at a fine time step (~0.1 s a case): slow enough that a
+// The Table 4 study in dynamic mode at a fine time step (~0.1 s a case): slow enough that a
 // stop set after the second case leaves cases not started.
 Loaded slow_study() {
-  const studies::StudySource source = studies::default_study_source();
+  const studies::StudySource source = table4_source();
   Json document = input::parse_json_text(source.text, source.path);
   document["mode"] = "dynamic";
   document["dynamic"] = {{"time_step_s", 0.0002}, {"settle_time_s", 1.0}, {"average_time_s", 1.0}};
@@ -82,7 +87,7 @@ bool bit_identical(const std::vector<double>& a, const std::vector<double>& b) {
 
 TEST(BatchRun, RunsAStudyToTheResultsFileAndTheCsv) {
   const test::ScratchDir scratch;
-  const Loaded loaded = default_study();
+  const Loaded loaded = quick_study();
   BatchOptions options = options_for(scratch.path() / "out.h5");
   options.csv = scratch.path() / "out.csv";
   std::vector<std::size_t> seen;
@@ -155,7 +160,7 @@ TEST(BatchRun, StoppedRunResumesToTheFileOfAnUninterruptedRun) {
 
 TEST(BatchRun, AShardRunsItsShareOnly) {
   const test::ScratchDir scratch;
-  const Loaded loaded = default_study();
+  const Loaded loaded = quick_study();
   BatchOptions options = options_for(scratch.path() / "shard.h5");
   options.shard_index = 2;
   options.shard_count = 3;
@@ -174,7 +179,7 @@ TEST(BatchRun, AShardRunsItsShareOnly) {
 // without --resume", and does not claim the run was interrupted.
 TEST(BatchRun, JournalRefusalsGiveOneConsistentAdvice) {
   const test::ScratchDir scratch;
-  const Loaded loaded = default_study();
+  const Loaded loaded = quick_study();
   const fs::path h5 = scratch.path() / "journalled.h5";
   std::atomic<bool> stop{true};  // stopped before the first case: the journal holds none
   BatchOptions stopped = options_for(h5);
@@ -211,7 +216,7 @@ TEST(BatchRun, JournalRefusalsGiveOneConsistentAdvice) {
 // written. By path (also spelt differently) and by file identity (a hard link).
 TEST(BatchRun, AnOutputThatIsAnInputOrTheOtherOutputIsRefused) {
   const test::ScratchDir scratch;
-  const Loaded loaded = default_study();
+  const Loaded loaded = quick_study();
   const fs::path study_file = scratch.path() / "s.json";
   { std::ofstream(study_file) << loaded.input.text; }
   fs::create_hard_link(study_file, scratch.path() / "link.json");
@@ -258,7 +263,7 @@ TEST(BatchRun, AnOutputThatIsAnInputOrTheOtherOutputIsRefused) {
 
 TEST(BatchRun, AnUnwritableOutputDirectoryIsFoundBeforeTheFirstCase) {
   const test::ScratchDir scratch;
-  const Loaded loaded = default_study();
+  const Loaded loaded = quick_study();
   std::size_t cases_run = 0;
   const auto count = [&](const BatchProgress&) { ++cases_run; };
   // A CSV in a directory that does not exist.
@@ -285,7 +290,7 @@ TEST(BatchRun, AnUnwritableOutputDirectoryIsFoundBeforeTheFirstCase) {
 
 TEST(BatchRun, CheckpointIntervalMustBeFiniteAndPositive) {
   const test::ScratchDir scratch;
-  const Loaded loaded = default_study();
+  const Loaded loaded = quick_study();
   for (const double bad : {0.0, -1.0, std::numeric_limits<double>::quiet_NaN(),
                            std::numeric_limits<double>::infinity()}) {
     BatchOptions options = options_for(scratch.path() / "out.h5");
