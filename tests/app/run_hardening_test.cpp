@@ -66,7 +66,7 @@ void expect_nothing_written(const fs::path& h5) {
   EXPECT_FALSE(fs::exists(h5.string() + ".tmp")) << h5;
 }
 
-TEST(Hardening, AnOutputThatIsTheStudyFileOrTheOtherOutputIsRefused) {
+TEST(RunHardening, AnOutputThatIsTheStudyFileOrTheOtherOutputIsRefused) {
   const test::ScratchDir scratch;
   const fs::path study = write_study(scratch);
   const std::string original = text_of(study);
@@ -92,7 +92,7 @@ TEST(Hardening, AnOutputThatIsTheStudyFileOrTheOtherOutputIsRefused) {
 }
 
 // The same class in `merge`: the merged file may not be one of the shards.
-TEST(Hardening, AMergedFileThatIsAShardIsRefused) {
+TEST(RunHardening, AMergedFileThatIsAShardIsRefused) {
   const test::ScratchDir scratch;
   const fs::path study = write_study(scratch);
   const std::string d = scratch.path().string() + "/";
@@ -113,7 +113,7 @@ TEST(Hardening, AMergedFileThatIsAShardIsRefused) {
   EXPECT_EQ(roverlab(scratch, {"merge", d + "all.h5", d + "p1.h5", d + "p2.h5"}).exit_code, kExitOk);
 }
 
-TEST(Hardening, ADirectoryAsTheStudyFileIsNamedSo) {
+TEST(RunHardening, ADirectoryAsTheStudyFileIsNamedSo) {
   const test::ScratchDir scratch;
   const fs::path dir = scratch.path() / "a_folder.json";
   fs::create_directories(dir);
@@ -133,7 +133,7 @@ TEST(Hardening, ADirectoryAsTheStudyFileIsNamedSo) {
 // A left-over journal: one instruction (continue with --resume, or delete it to start over),
 // the same whether --resume was missing or the journal is another study's; never "run without
 // --resume" (which would be refused again), never "interrupted" (the run may still be going).
-TEST(Hardening, JournalAdviceIsOneConsistentInstruction) {
+TEST(RunHardening, JournalAdviceIsOneConsistentInstruction) {
   const test::ScratchDir scratch;
   const fs::path study = write_study(scratch);
   const fs::path h5 = scratch.path() / "r.h5";
@@ -158,7 +158,7 @@ TEST(Hardening, JournalAdviceIsOneConsistentInstruction) {
   }
 }
 
-TEST(Hardening, AnUnwritableOutputIsFoundBeforeTheFirstCase) {
+TEST(RunHardening, AnUnwritableOutputIsFoundBeforeTheFirstCase) {
   const test::ScratchDir scratch;
   const fs::path study = write_study(scratch);
   const fs::path h5 = scratch.path() / "r.h5";
@@ -184,7 +184,7 @@ TEST(Hardening, AnUnwritableOutputIsFoundBeforeTheFirstCase) {
 // The CSV summary failing after every case ran (its temporary on a full device): exit 3, and
 // the message says what holds: OUT.h5 is this run's complete file (not "at an old checkpoint"),
 // and --resume writes the summary without running a case again.
-TEST(Hardening, ACsvThatFailsAfterTheRunLeavesACompleteResultsFileAndSaysSo) {
+TEST(RunHardening, ACsvThatFailsAfterTheRunLeavesACompleteResultsFileAndSaysSo) {
   ASSERT_TRUE(fs::exists("/dev/full"));
   const test::ScratchDir scratch;
   const fs::path study = write_study(scratch);
@@ -212,7 +212,7 @@ TEST(Hardening, ACsvThatFailsAfterTheRunLeavesACompleteResultsFileAndSaysSo) {
   EXPECT_FALSE(fs::exists(h5.string() + ".journal"));
 }
 
-TEST(Hardening, MaxCasesAndCheckpointSecondsAreValidatedWithAShortMessage) {
+TEST(RunHardening, MaxCasesAndCheckpointSecondsAreValidatedWithAShortMessage) {
   const test::ScratchDir scratch;
   const fs::path study = write_study(scratch);
   const fs::path h5 = scratch.path() / "r.h5";
@@ -247,7 +247,7 @@ TEST(Hardening, MaxCasesAndCheckpointSecondsAreValidatedWithAShortMessage) {
 
 // A --set value JSON cannot hold is bad input (exit 2) naming the --set argument and the
 // pointer, as the same value in the study file is; a bare word is still a string.
-TEST(Hardening, SetValuesThatAreNoFiniteJsonNumbersAreBadInput) {
+TEST(RunHardening, SetValuesThatAreNoFiniteJsonNumbersAreBadInput) {
   const test::ScratchDir scratch;
   const fs::path study = write_study(scratch);
   const fs::path h5 = scratch.path() / "r.h5";
@@ -288,7 +288,7 @@ TEST(Hardening, SetValuesThatAreNoFiniteJsonNumbersAreBadInput) {
 
 // NUL bytes: after a valid document, or inside a string. `check` and `run` agree: bad input
 // naming the file and the position, found at load time (no case runs, no file is written).
-TEST(Hardening, NulBytesInTheStudyFileAreBadInputForCheckAndRun) {
+TEST(RunHardening, NulBytesInTheStudyFileAreBadInputForCheckAndRun) {
   const test::ScratchDir scratch;
   const std::string text = table4_text();
   const auto quote = text.find("\"study\"");
