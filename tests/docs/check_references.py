@@ -43,17 +43,7 @@ EXCLUDED = {
 # but do not fail the test. Remove each entry once its file is fixed (an entry whose file has
 # no finding left fails the test, so the list can only shrink).
 TEMPORARY_ALLOW = {
-    "app/run_command.hpp",
-    "engine/rover/README.md",
-    "engine/rover/ode_rover.cpp",
-    "engine/rover/ode_rover.hpp",
-    "engine/rover/terrain_plane.hpp",
     "engine/terramechanics/wheel_soil.cpp",
-    "studies/rover/rover_run.cpp",
-    "studies/rover/rover_run.hpp",
-    "studies/rover/rover_studies.hpp",
-    "studies/rover/slope_climb.cpp",
-    "studies/rover/slope_climb.hpp",
 }
 
 OUTSIDE_PATH = [
