@@ -51,9 +51,9 @@ struct Range {
 /// first error message or resolved dump. 100 leaves ample room for real inputs.
 inline constexpr int kMaxJsonNestingDepth = 100;
 
-/// Parses JSON text; a syntax error becomes an InputError with line and column, and so does
-/// nesting deeper than kMaxJsonNestingDepth (checked before parsing, at the first bracket
-/// beyond the limit).
+/// Parses JSON text; a syntax error or a NUL byte becomes an InputError with line and column,
+/// and so does nesting deeper than kMaxJsonNestingDepth (checked before parsing, at the first
+/// bracket beyond the limit).
 [[nodiscard]] Json parse_json_text(std::string_view text, const std::string& file);
 
 /// Reads the members of one JSON object into struct fields. Absent optional members keep the

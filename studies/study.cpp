@@ -5,7 +5,6 @@
 #include <sstream>
 
 #include "studies/rover/rover_studies.hpp"
-#include "studies/rover/slope_climb.hpp"
 #include "studies/single_wheel/single_wheel.hpp"
 
 namespace roverlab::studies {
@@ -66,12 +65,7 @@ std::unique_ptr<Study> parse_study(const Json& document, const std::string& file
   if (it->is_string() && it->get<std::string>() == "single_wheel") {
     return parse_single_wheel(document, file);
   }
-  if (it->is_string() && it->get<std::string>() == "slope_climb") {
-    return parse_slope_climb(document, file);
-  }
-  for (const RoverStudyKind kind : {RoverStudyKind::max_slope, RoverStudyKind::obstacle,
-                                    RoverStudyKind::traverse, RoverStudyKind::point_turn,
-                                    RoverStudyKind::cross_hill}) {
+  for (const RoverStudyKind kind : kRoverStudyKinds) {
     if (it->is_string() && it->get<std::string>() == to_string(kind)) {
       return parse_rover_study(kind, document, file);
     }
@@ -82,6 +76,12 @@ std::unique_ptr<Study> parse_study(const Json& document, const std::string& file
 }
 
 StudySource read_study_file(const std::filesystem::path& path) {
+  std::error_code error;
+  if (std::filesystem::is_directory(path, error)) {
+    ErrorSink sink(path.string());
+    sink.add("", "a readable JSON study file", "a directory");
+    sink.throw_if_any();
+  }
   std::ifstream stream(path, std::ios::binary);
   if (!stream) {
     ErrorSink sink(path.string());
@@ -91,10 +91,6 @@ StudySource read_study_file(const std::filesystem::path& path) {
   std::ostringstream text;
   text << stream.rdbuf();
   return {path.string(), text.str()};
-}
-
-std::unique_ptr<Study> load_study(const StudySource& source) {
-  return parse_study(input::parse_json_text(source.text, source.path), source.path);
 }
 
 StudySource default_study_source() { return {"<built-in default>", kDefaultStudy}; }
