@@ -1,12 +1,12 @@
 // Wheel–soil law (see wheel_soil.hpp). Equations, by block:
-//  [B1] entry/exit/peak angles: MODEL.md §1, §3 (Wong & Reece 1967): theta_f = acos(1 - z/r),
+//  [B1] entry/exit/peak angles: docs/model.md §1, §3 (Wong & Reece 1967): theta_f = acos(1 - z/r),
 //       theta_r = -acos(1 - lambda z/r), theta_m = (a0 + a1 s) theta_f.
 //  [B2] normal stress: sigma = (k_c/b + k_phi) (r (cos theta - cos theta_f))^n, rear region at
-//       the equivalent front angle theta_eq (MODEL.md §3; Bekker, RCAST paper Eq. 1).
+//       the equivalent front angle theta_eq (docs/model.md §3; Bekker, RCAST paper Eq. 1).
 //  [B3] shear: j_x = r [(theta_f - theta) - (1 - s)(sin theta_f - sin theta)],
 //       tau = min(c + sigma tan phi, mu sigma)(1 - exp(-|j|/K)) sign(j) (paper Eqs. 2–4).
 //  [B4] forces: F_z = r b ∫(sigma cos + tau sin), DP = r b ∫(tau cos - sigma sin),
-//       T = r^2 b ∫ tau (MODEL.md §3), by Gauss–Legendre on [theta_r, theta_m] and
+//       T = r^2 b ∫ tau (docs/model.md §3), by Gauss–Legendre on [theta_r, theta_m] and
 //       [theta_m, theta_f] (the stress peak is a kink, so each region is smooth inside).
 //  Effects (README.md §4 gives each form, its parameters and its sources):
 //  [E1] grousers, [E2] slip_sinkage, [E3] bulldozing, [E4] lateral, [E5] multipass,

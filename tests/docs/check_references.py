@@ -38,13 +38,9 @@ EXCLUDED = {
     "tests/docs/check_references.py",
 }
 
-# TEMPORARY allow-list: files under refactoring; the list must be empty. These files are being
-# rewritten on other branches at the time this test was written; their findings are reported
-# but do not fail the test. Remove each entry once its file is fixed (an entry whose file has
-# no finding left fails the test, so the list can only shrink).
-TEMPORARY_ALLOW = {
-    "engine/terramechanics/wheel_soil.cpp",
-}
+# Files whose findings are reported but do not fail the check while a change rewrites them
+# (empty on main; an entry whose file has no finding left fails the check).
+TEMPORARY_ALLOW: set[str] = set()
 
 OUTSIDE_PATH = [
     re.compile(r"(?<![\w.~$-])/(?:work|home|root|Users|mnt|srv|scratch)/"),
