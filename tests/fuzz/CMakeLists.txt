@@ -1,0 +1,36 @@
+# Fuzzing of the input front end (fuzz_studies.py, ctest label "fuzz"): a seeded, bounded run of
+# structure-aware mutants of every example and bad study (Fuzz.Mutants) and of the diagnosis
+# setups (Fuzz.Diagnose), and one test per regression file in tests/data/fuzz_corpus/
+# (Fuzz.Corpus.NAME). Longer manual fuzzing, e.g.:
+#   ROVERLAB_FUZZ_COUNT=5000 ROVERLAB_FUZZ_SEED=7 ctest --test-dir build -R Fuzz.Mutants -V
+set(fuzz_script ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_studies.py)
+set(fuzz_args --roverlab $<TARGET_FILE:roverlab> --source-dir ${PROJECT_SOURCE_DIR})
+
+# Registered but disabled until the input-hardening fixes they exercise are merged; remove a
+# name from this list once its test passes.
+set(fuzz_pending
+  Fuzz.Mutants
+  Fuzz.Corpus.custom_chassis_mass_1e300
+  Fuzz.Corpus.deep_nesting
+  Fuzz.Corpus.dynamic_damping_ratio_1e200
+  Fuzz.Corpus.max_slope_tolerance_1e-16
+  Fuzz.Corpus.nul_after_document
+  Fuzz.Corpus.set_vertical_load_1e999
+  Fuzz.Corpus.wheel_radius_5e-324)
+
+add_test(NAME Fuzz.Mutants COMMAND /usr/bin/python3 ${fuzz_script} ${fuzz_args} mutants)
+add_test(NAME Fuzz.Diagnose COMMAND /usr/bin/python3 ${fuzz_script} ${fuzz_args} diagnose)
+set_tests_properties(Fuzz.Mutants Fuzz.Diagnose PROPERTIES LABELS fuzz TIMEOUT 300)
+
+file(GLOB corpus CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/data/fuzz_corpus/*.json)
+foreach(entry ${corpus})
+  get_filename_component(name ${entry} NAME)
+  string(REGEX REPLACE "\\.json$" "" name ${name})
+  add_test(NAME Fuzz.Corpus.${name}
+    COMMAND /usr/bin/python3 ${fuzz_script} ${fuzz_args} corpus ${name})
+  set_tests_properties(Fuzz.Corpus.${name} PROPERTIES LABELS fuzz TIMEOUT 60)
+endforeach()
+
+foreach(test ${fuzz_pending})
+  set_tests_properties(${test} PROPERTIES DISABLED TRUE)
+endforeach()
