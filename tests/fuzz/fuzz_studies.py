@@ -58,6 +58,8 @@ COST_KEYS = {"duration_s", "settle_time_s", "time_step_s", "tolerance_deg", "tol
 # Longest array the mutator builds (well within the case limit for per-case arrays, which
 # --max-cases refuses above MAX_CASES anyway).
 LONG_ARRAY = 64
+# Share of mutants, after every seed had one, made from a shipped example.
+EXAMPLE_SHARE = 0.6
 # Share of tree mutations aimed at a number rather than at any value.
 NUMBER_BIAS = 0.6
 # Diagnosis setups mutated in "diagnose" mode, against one measured-data file.
@@ -467,10 +469,19 @@ def main():
         else:
             rng = random.Random(a.seed)
             inputs = seeds(a.source_dir)
+            examples_dir = os.path.join(a.source_dir, "studies", "examples")
+            examples = [p for p in inputs if os.path.dirname(p) == examples_dir]
             donors = harvest(inputs)
             slow = 0
             for i in range(a.count):
-                seed_path = inputs[i % len(inputs)] if i < len(inputs) else rng.choice(inputs)
+                # Every seed once, then mostly the examples: they are the inputs that get
+                # accepted, so their mutants reach the physics rather than stop in the reader.
+                if i < len(inputs):
+                    seed_path = inputs[i]
+                elif rng.random() < EXAMPLE_SHARE:
+                    seed_path = rng.choice(examples)
+                else:
+                    seed_path = rng.choice(inputs)
                 data, touched = make_mutant(rng, seed_path, donors)
                 cheap = not (touched & COST_KEYS)
                 failures, was_slow = judge(exe, data, [], work, cheap)
