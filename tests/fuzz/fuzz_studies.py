@@ -16,8 +16,12 @@ entry of the regression corpus tests/data/fuzz_corpus/, must satisfy:
      key that sets the cost of a run (durations, time step, tolerances, sample counts) may
      legitimately be slow: its timeout is counted as "slow", not reported as a hang.
 
+The "diagnose" mode mutates the diagnosis setups (tests/data/diagnose/, diagnose/examples/)
+and asserts 1, 2, 4 and 5 for `roverlab diagnose` against one measured-data file.
+
 Usage:
   fuzz_studies.py --roverlab EXE --source-dir DIR mutants [--seed S] [--count N]
+  fuzz_studies.py --roverlab EXE --source-dir DIR diagnose [--seed S] [--count N]
   fuzz_studies.py --roverlab EXE --source-dir DIR corpus [NAME ...]
 
 The CI mode (ctest label "fuzz") uses a fixed seed and a fixed count sized to stay under a
@@ -28,6 +32,7 @@ failed assertion, so that it can be added to the corpus.
 """
 
 import argparse
+import json
 import os
 import random
 import re
@@ -43,7 +48,8 @@ RUN_TIMEOUT_S = 10.0
 # Case limit passed to both commands: keeps every accepted run cheap; a mutant above it must be
 # refused by both alike (exit 2), which is itself an agreement check.
 MAX_CASES = 8
-# Cheap-by-construction settings applied to rover studies before mutating [s], [deg], [m].
+# Cheap-by-construction settings applied to rover studies and dynamic single-wheel studies
+# before mutating [s], [deg], [m].
 CHEAP_DURATION_S = 0.2
 CHEAP_SETTLE_S = 0.05
 CHEAP_TOLERANCE_DEG = 5.0
@@ -53,8 +59,12 @@ CHEAP_OBSTACLE_SPEED_M_S = 0.5
 CHEAP_OBSTACLE_DURATION_S = 4.0
 # Keys whose value sets the cost of a run: a timeout after mutating one is "slow", not a hang.
 COST_KEYS = {"duration_s", "settle_time_s", "time_step_s", "tolerance_deg", "tolerance_m",
+             "average_time_s", "carriage_speed_m_s", "dynamic", "mode",
              "max_deg", "max_height_m", "count", "passes", "every_n_steps", "speed_m_s",
              "yaw_rate_deg_s", "rover", "study", "sweep", "cell_m", "size_m"}
+# Values kept per sweep axis, random samples and single-wheel slips when making a seed cheap:
+# two sweep dimensions of a two-slip study stay within MAX_CASES.
+SWEEP_VALUES = 2
 # Longest array the mutator builds (well within the case limit for per-case arrays, which
 # --max-cases refuses above MAX_CASES anyway).
 LONG_ARRAY = 64
@@ -63,12 +73,13 @@ EXAMPLE_SHARE = 0.6
 # Share of tree mutations aimed at a number rather than at any value.
 NUMBER_BIAS = 0.6
 # Diagnosis setups mutated in "diagnose" mode, against one measured-data file.
-DIAGNOSE_SETUPS = ["tests/data/diagnose/good_setup.json", "tests/data/diagnose/bad_calibrate_setup.json",
+DIAGNOSE_SETUPS = ["tests/data/diagnose/good_setup.json",
+                   "tests/data/diagnose/bad_calibrate_setup.json",
                    "diagnose/examples/cmu_smooth/setup.json"]
 DIAGNOSE_MEASURED = "tests/data/measured/good_full.csv"
 DIAGNOSE_COUNT = 20
 DEFAULT_SEED = 20261218
-DEFAULT_COUNT = 100
+DEFAULT_COUNT = 400
 
 
 class Obj:
@@ -86,13 +97,11 @@ class Num:
 
 
 def parse(text):
-    import json
     return json.loads(text, object_pairs_hook=Obj, parse_float=Num, parse_int=Num,
                       parse_constant=Num)
 
 
 def dump(v):
-    import json
     if isinstance(v, Obj):
         return "{" + ",".join(json.dumps(k) + ":" + dump(x) for k, x in v.pairs) + "}"
     if isinstance(v, list):
@@ -123,6 +132,16 @@ def make_cheap(doc):
         return doc
     study = get(doc, "study")
     if study == "single_wheel":
+        slips = get(doc, "slips")
+        if isinstance(slips, list):
+            put(doc, "slips", slips[:SWEEP_VALUES])
+        if get(doc, "mode") == "dynamic":
+            dynamic = get(doc, "dynamic")
+            if not isinstance(dynamic, Obj):
+                dynamic = Obj([])
+                put(doc, "dynamic", dynamic)
+            put(dynamic, "settle_time_s", Num(repr(CHEAP_SETTLE_S)))
+            put(dynamic, "average_time_s", Num(repr(CHEAP_SETTLE_S)))
         return doc
     if get(doc, "duration_s") is not None or isinstance(study, str):
         put(doc, "duration_s", Num(repr(CHEAP_DURATION_S)))
@@ -134,13 +153,20 @@ def make_cheap(doc):
     if study == "obstacle":
         cheap = {"duration_s": CHEAP_OBSTACLE_DURATION_S, "settle_time_s": CHEAP_SETTLE_S,
                  "tolerance_m": CHEAP_TOLERANCE_M}
-    # A sweep axis over a cost key would undo the above: its values become the cheap one.
+    # A sweep axis over a cost key would undo the above: its values become the cheap one. Every
+    # axis keeps at most SWEEP_VALUES values (zip axes alike), so the sweep fits MAX_CASES.
     for _, _, _, axis in slots(get(doc, "sweep")):
         pointer = get(axis, "pointer") if isinstance(axis, Obj) else None
         key = pointer.rsplit("/", 1)[-1] if isinstance(pointer, str) else None
         values = get(axis, "values") if key else None
-        if key in cheap and isinstance(values, list):
-            put(axis, "values", [Num(repr(cheap[key])) for _ in values])
+        if isinstance(values, list):
+            values = values[:SWEEP_VALUES]
+            put(axis, "values", [Num(repr(cheap[key])) for _ in values] if key in cheap
+                else values)
+    random_axes = get(doc, "sweep")
+    random_axes = get(random_axes, "random") if isinstance(random_axes, Obj) else None
+    if isinstance(random_axes, Obj) and isinstance(get(random_axes, "count"), Num):
+        put(random_axes, "count", Num(str(SWEEP_VALUES)))
     if study == "obstacle":
         put(doc, "duration_s", Num(repr(CHEAP_OBSTACLE_DURATION_S)))
         put(doc, "tolerance_m", Num(repr(CHEAP_TOLERANCE_M)))
@@ -176,6 +202,8 @@ EXTREME_NUMBERS = ["0", "-0", "-1", "-1e-300", "1e-324", "5e-324", "2.2250738585
                    "1e-18", "1e300", "1e308", "-1e308", "1.7976931348623157e308", "1e999",
                    "18446744073709551616", "-9223372036854775809", "123456789012345678901234567890",
                    "2147483648", "4294967296", "0.5", "1", "3.0", "1e9", "1e-9"]
+# Factors for plausible-but-odd numbers: these mutants mostly pass validation and run.
+MODERATE_FACTORS = [0.01, 0.1, 0.5, 0.9, 1.1, 2.0, 10.0, 100.0]
 ODD_VALUES = ['"NaN"', '"inf"', '"-Infinity"', '""', '"\\u0000"', "null", "true", "false",
               "[]", "{}", "[[]]", '{"":0}', '"\\u00e9\\u4e2d\\ud83d\\ude80"', '"a\\u0000b"']
 
@@ -256,7 +284,12 @@ def mutate_tree(rng, doc, donors):
         if isinstance(value, str) and rng.random() < 0.5:
             new = value + new
     elif kind == 9:  # a number nudged: sign flip, scaled, or tiny
-        if isinstance(value, Num):
+        if isinstance(value, Num) and rng.random() < 0.5:
+            try:
+                new = Num(repr(float(value.text) * rng.choice(MODERATE_FACTORS)))
+            except (ValueError, OverflowError):
+                new = Num("-" + value.text)
+        elif isinstance(value, Num):
             t = value.text
             new = Num(rng.choice(["-" + t if not t.startswith("-") else t[1:], t + "e100",
                                   t + "e-100", t + "0000000000000000000000"]))
@@ -328,7 +361,7 @@ def run(cmd, cwd):
 
 
 def judge(exe, data, extra_args, work, cheap):
-    """Run check and run on one input; return the list of failed assertions (empty: passed)."""
+    """Run check and run on one input; return (failed assertions, slow, accepted by run)."""
     name = "mutant.json"
     with open(os.path.join(work, name), "wb") as f:
         f.write(data)
@@ -364,7 +397,7 @@ def judge(exe, data, extra_args, work, cheap):
                         "check stderr: %s; run stderr: %s"
                         % (rc_check, rc_run, results["check"][1].strip()[-300:],
                            results["run"][1].strip()[-300:]))
-    return failures, slow
+    return failures, slow, rc_run in (0, 1)
 
 
 def judge_diagnose(exe, data, measured, work, cheap):
@@ -440,7 +473,7 @@ def main():
     try:
         if a.mode == "corpus":
             for name, data, args in corpus_entries(a.source_dir, a.names):
-                failures, _ = judge(exe, data, args, work, cheap=True)
+                failures, _, _ = judge(exe, data, args, work, cheap=True)
                 print("%s %s" % ("FAIL" if failures else "ok  ", name))
                 for msg in failures:
                     print("    " + msg)
@@ -472,7 +505,7 @@ def main():
             examples_dir = os.path.join(a.source_dir, "studies", "examples")
             examples = [p for p in inputs if os.path.dirname(p) == examples_dir]
             donors = harvest(inputs)
-            slow = 0
+            slow = accepted = 0
             for i in range(a.count):
                 # Every seed once, then mostly the examples: they are the inputs that get
                 # accepted, so their mutants reach the physics rather than stop in the reader.
@@ -484,8 +517,9 @@ def main():
                     seed_path = rng.choice(inputs)
                 data, touched = make_mutant(rng, seed_path, donors)
                 cheap = not (touched & COST_KEYS)
-                failures, was_slow = judge(exe, data, [], work, cheap)
+                failures, was_slow, was_accepted = judge(exe, data, [], work, cheap)
                 slow += was_slow
+                accepted += was_accepted
                 if failures:
                     failed += 1
                     findings_dir = findings_dir or tempfile.mkdtemp(prefix="roverlab-fuzz-")
@@ -493,8 +527,8 @@ def main():
                     print("FAIL mutant %d of %s -> %s" % (i, seed_path, path))
                     for msg in failures:
                         print("    " + msg)
-            print("%d mutants (seed %d): %d failed, %d slow after a cost-key mutation"
-                  % (a.count, a.seed, failed, slow))
+            print("%d mutants (seed %d): %d failed, %d slow after a cost-key mutation, "
+                  "%d run to the end" % (a.count, a.seed, failed, slow, accepted))
     finally:
         shutil.rmtree(work, ignore_errors=True)
     if failed and findings_dir:
