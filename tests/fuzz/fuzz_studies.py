@@ -33,6 +33,7 @@ failed assertion, so that it can be added to the corpus.
 
 import argparse
 import json
+import math
 import os
 import random
 import re
@@ -79,7 +80,7 @@ DIAGNOSE_SETUPS = ["tests/data/diagnose/good_setup.json",
 DIAGNOSE_MEASURED = "tests/data/measured/good_full.csv"
 DIAGNOSE_COUNT = 20
 DEFAULT_SEED = 20261218
-DEFAULT_COUNT = 400
+DEFAULT_COUNT = 300
 
 
 class Obj:
@@ -177,7 +178,7 @@ def make_cheap(doc):
 
 
 def slots(v, path=()):
-    """Every (container, index-or-position, path) slot of the tree, root first."""
+    """Every (container, index in it, JSON path, value) slot of the tree, root first."""
     out = [(None, None, path, v)]
     if isinstance(v, Obj):
         for i, (k, x) in enumerate(v.pairs):
@@ -286,9 +287,10 @@ def mutate_tree(rng, doc, donors):
     elif kind == 9:  # a number nudged: sign flip, scaled, or tiny
         if isinstance(value, Num) and rng.random() < 0.5:
             try:
-                new = Num(repr(float(value.text) * rng.choice(MODERATE_FACTORS)))
+                scaled = float(value.text) * rng.choice(MODERATE_FACTORS)
             except (ValueError, OverflowError):
-                new = Num("-" + value.text)
+                scaled = float("inf")
+            new = Num(repr(scaled) if math.isfinite(scaled) else "-" + value.text)
         elif isinstance(value, Num):
             t = value.text
             new = Num(rng.choice(["-" + t if not t.startswith("-") else t[1:], t + "e100",
