@@ -63,7 +63,8 @@ Figure time_per_call(const std::function<void(long)>& operation, const BenchOpti
   return {per_call[per_call.size() / 2], per_call.front(), per_call.back()};
 }
 
-// The bench wheel and soil: the default study's (RCAST Table 4 soil, r = 0.1 m, b = 0.06 m).
+// The bench wheel and soil: the Table 4 study's (studies/examples/single_wheel_table4.json:
+// RCAST Table 4 soil, r = 0.1 m, b = 0.06 m, 18 x 10 mm grousers).
 tm::WheelGeometry bench_wheel() { return {0.10, 0.06, {18, 0.010, 0.1}}; }
 tm::SoilParameters bench_soil() { return tm::find_builtin_soil("mit_dry_sand_tuned")->parameters; }
 
@@ -124,16 +125,22 @@ double timed_run(const studies::Study& study, int threads) {
       records.push_back(std::move(r));
     });
     auto writer = results::ResultsWriter::create(file, header);
-    for (const auto& r : records) {
-      results::CaseRecord record;
-      record.case_id = r.case_id;
-      record.status = r.status;
-      record.parameters = study.case_parameters(static_cast<std::size_t>(r.case_id));
-      record.labels = study.case_labels(static_cast<std::size_t>(r.case_id));
-      record.metrics = r.metrics;
-      record.resolved_case_json = study.case_resolved(static_cast<std::size_t>(r.case_id)).dump();
-      writer.append(record);
-    }
+    // As `roverlab run` writes its final file: the study's part of the records on the workers.
+    sweep::ordered_parallel_map<results::CaseRecord>(
+        records.size(), threads,
+        [&](std::size_t k) {
+          const results::JournalRecord& r = records[k];
+          results::CaseRecord record;
+          record.case_id = r.case_id;
+          record.status = r.status;
+          record.parameters = study.case_parameters(static_cast<std::size_t>(r.case_id));
+          record.labels = study.case_labels(static_cast<std::size_t>(r.case_id));
+          record.metrics = r.metrics;
+          record.resolved_case_json =
+              study.case_resolved(static_cast<std::size_t>(r.case_id)).dump();
+          return record;
+        },
+        [&](results::CaseRecord& record) { writer.append(record); });
     writer.close({});
   }
   const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
@@ -142,12 +149,27 @@ double timed_run(const studies::Study& study, int threads) {
   return elapsed;
 }
 
-// The standard benchmark sweep: the default study's wheel in dynamic mode (ODE carriage, 5 s
+// The single-wheel study of the standard benchmark sweep: the Table 4 study
+// (studies/examples/single_wheel_table4.json) with the bench wheel and soil.
+constexpr const char* kBenchSingleWheelStudy = R"json({
+  "study": "single_wheel",
+  "wheel": {"radius_m": 0.10, "width_m": 0.06,
+            "grousers": {"count": 18, "height_m": 0.010, "tread_ratio": 0.1}},
+  "soil": "mit_dry_sand_tuned",
+  "vertical_load_N": 50.0,
+  "slips": [0.04, 0.15, 0.24, 0.35, 0.46, 0.57, 0.66],
+  "slip_angle_deg": 0.0,
+  "passes": 1,
+  "mode": "quasi_static",
+  "effects": {"grousers": {}, "rolling_resistance": {}}
+})json";
+
+// The standard benchmark sweep: the Table 4 wheel in dynamic mode (ODE carriage, 5 s
 // simulated at 1 ms), 200 cases (25 slips x 8 slip angles) - cases of the cost class of the
 // rover cases the sweeps are for. `quasi_static` gives the 2000-case quasi-static variant,
 // where each case takes ~50 us and the writer's share shows.
 std::unique_ptr<studies::Study> standard_sweep(bool quasi_static) {
-  input::Json doc = input::Json::parse(studies::default_study_source().text);
+  input::Json doc = input::Json::parse(kBenchSingleWheelStudy);
   input::Json slips = input::Json::array(), angles = input::Json::array();
   const int slip_count = quasi_static ? 100 : 25;
   const int angle_count = quasi_static ? 20 : 8;
@@ -260,6 +282,7 @@ int bench_command(const BenchOptions& options, std::ostream& out) {
   const double sweep_all_s = median_run(*sweep_study, all_threads);
   const double quasi_1t_s = median_run(*quasi_study, 1);
   const double quasi_all_s = median_run(*quasi_study, all_threads);
+  const double quasi_2t_s = all_threads == 2 ? quasi_all_s : median_run(*quasi_study, 2);
   const TrivialStudy trivial(quasi_study->case_count());
   const double overhead_s = median_run(trivial, 1) / quasi_cases;
   const double case_time_s = sweep_1t_s / cases;
@@ -290,6 +313,8 @@ int bench_command(const BenchOptions& options, std::ostream& out) {
         {"sweep_quasi_static_cases", quasi_study->case_count()},
         {"sweep_quasi_static_cases_per_s_1t", quasi_cases / quasi_1t_s},
         {"sweep_quasi_static_cases_per_s_all", quasi_cases / quasi_all_s},
+        {"sweep_quasi_static_cases_per_s_2t", quasi_cases / quasi_2t_s},
+        {"sweep_quasi_static_scaling", quasi_1t_s / quasi_2t_s},
         {"sweep_overhead_fraction_of_quasi_static_case", overhead_s * quasi_cases / quasi_1t_s},
         {"rover_step_us", rover_step_us},
         {"rover_realtime_factor", rover_realtime},
@@ -322,7 +347,9 @@ int bench_command(const BenchOptions& options, std::ostream& out) {
       << 100.0 * overhead_s / case_time_s << " % of a standard case, "
       << 100.0 * overhead_s * quasi_cases / quasi_1t_s << " % of a quasi-static case\n";
   out << std::setprecision(0) << "  quasi-static sweep      " << std::setw(10) << quasi_cases / quasi_1t_s
-      << "   cases/s on 1 thread, " << quasi_cases / quasi_all_s << " on " << all_threads << "\n";
+      << "   cases/s on 1 thread, " << quasi_cases / quasi_2t_s << " on 2 (scaling "
+      << std::setprecision(2) << quasi_1t_s / quasi_2t_s << std::setprecision(0) << "x), "
+      << quasi_cases / quasi_all_s << " on " << all_threads << "\n";
   out << std::setprecision(1) << "  rover_step_us           " << std::setw(10) << rover_step_us
       << "   (exomars_triple_bogie, 6 wheels on soft soil, dt "
       << rover::kDefaultTimeStep_s * 1e3 << " ms, idle joints braked"

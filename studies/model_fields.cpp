@@ -1,6 +1,7 @@
 // Readers and writers of the shared model inputs (see model_fields.hpp).
 #include "studies/model_fields.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "engine/terramechanics/builtin_soils.hpp"
@@ -45,7 +46,8 @@ void read_effect(FieldReader& effects, std::string_view id, Effect& effect, Fiel
 
 }  // namespace
 
-SoilSpec read_soil(const Json& soil, const std::string& pointer, ErrorSink& sink) {
+SoilSpec read_soil(const Json& soil, const std::string& pointer, ErrorSink& sink,
+                   const std::vector<std::string>& supplied_elsewhere) {
   SoilSpec spec;
   if (soil.is_string()) {
     if (const tm::BuiltinSoil* builtin = lookup_soil(soil, pointer, sink)) {
@@ -70,7 +72,9 @@ SoilSpec read_soil(const Json& soil, const std::string& pointer, ErrorSink& sink
   soil_fields(reader, spec.parameters);
   if (!has_base && !reader.has("base")) {
     for (const char* key : {"n", "k_c", "k_phi", "friction_angle_deg", "shear_modulus_m"}) {
-      if (!reader.has(key)) {
+      const bool elsewhere = std::find(supplied_elsewhere.begin(), supplied_elsewhere.end(),
+                                       key) != supplied_elsewhere.end();
+      if (!reader.has(key) && !elsewhere) {
         sink.add(reader.pointer(key), "a value (required unless \"base\" names a built-in soil)",
                  "nothing");
       }
@@ -86,8 +90,9 @@ SoilSpec read_soil(const Json& soil, const std::string& pointer, ErrorSink& sink
 tm::WheelGeometry read_wheel(const Json& wheel, const std::string& pointer, ErrorSink& sink) {
   tm::WheelGeometry geometry;
   FieldReader reader(wheel, pointer, sink);
-  reader.number("radius_m", geometry.radius_m, Range::positive(), "m", true);
-  reader.number("width_m", geometry.width_m, Range::positive(), "m", true);
+  const Range size = Range::closed(kMinWheelSize_m, kMaxWheelSize_m);
+  reader.number("radius_m", geometry.radius_m, size, "m", true);
+  reader.number("width_m", geometry.width_m, size, "m", true);
   if (const Json* grousers = reader.member("grousers")) {
     FieldReader g(*grousers, reader.pointer("grousers"), sink);
     grouser_fields(g, geometry.grousers);
@@ -160,19 +165,35 @@ void check_soil_with_wheel(const SoilSpec& soil, const tm::WheelGeometry& wheel,
              "every slip in [-1, 1]",
              "a0 = " + input::format_number(p.a0) + ", a1 = " + input::format_number(p.a1));
   }
-  const bool needs_density = effects.bulldozing.enabled || effects.grousers.enabled;
+  const bool needs_density = effects.bulldozing.enabled || grousers_act(wheel.grousers, effects);
   if (needs_density && std::isnan(p.density_kg_m3)) {
     sink.add(soil_pointer + "/density_kg_m3",
              "a density > 0 [kg/m^3] (the bulldozing and grouser effects need the soil weight)",
              "nothing");
   }
-  if (effects.grousers.enabled && (wheel.grousers.count == 0 || wheel.grousers.height_m <= 0.0)) {
+  // Grousers without height: a count with nothing standing on the rim is a forgotten height,
+  // not a smooth wheel (count 0 is the smooth wheel).
+  if (grousers_act(wheel.grousers, effects) && !(wheel.grousers.height_m > 0.0)) {
     sink.add(effects_pointer + "/grousers",
-             "a wheel with grousers (wheel/grousers/count > 0 and height_m > 0) when the grousers "
-             "effect is on",
+             "a grouser height > 0 (wheel grousers height_m) when the grousers effect is on and "
+             "the wheel has grousers (count > 0; count 0 is a smooth wheel)",
              "count " + std::to_string(wheel.grousers.count) + ", height_m " +
                  input::format_number(wheel.grousers.height_m));
   }
+}
+
+bool grousers_act(const tm::Grousers& grousers, const tm::EffectSet& effects) {
+  return effects.grousers.enabled && grousers.count > 0;
+}
+
+std::string grouser_effect_note(const tm::Grousers& grousers, const tm::EffectSet& effects) {
+  if (!effects.grousers.enabled || grousers_act(grousers, effects)) return "";
+  return "grousers effect on, but the wheel has no grousers (count 0): a smooth wheel, the "
+         "effect contributes nothing";
+}
+
+void write_notes(const std::vector<std::string>& notes, Json& out) {
+  if (!notes.empty()) out["notes"] = notes;
 }
 
 Json soil_json(const SoilSpec& soil) {

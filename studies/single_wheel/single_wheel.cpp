@@ -5,6 +5,9 @@
 #include <limits>
 #include <numbers>
 
+#include "engine/rig/constants.hpp"
+#include "engine/rig/ode_runtime.hpp"
+#include "engine/terramechanics/constants.hpp"
 #include "engine/terramechanics/quasi_static.hpp"
 #include "engine/terramechanics/units.hpp"
 
@@ -21,14 +24,46 @@ using terramechanics::kDegPerRad;
 // Largest number of passes of one wheel over its rut; beyond this a sweep is the right tool.
 constexpr int kMaxPasses = 100;
 
+// The dynamic settings with the rig's own ranges (engine/rig/constants.hpp, reasons there);
+// the cross-field rules (average_time_s >= time_step_s, the step count, the wheel mass below
+// W/g) are checked by check_dynamic_settings.
 template <class Archive, class Settings>
 void dynamic_fields(Archive& a, Settings& d) {
-  a.number("time_step_s", d.time_step_s, Range{1e-6, 0.01, true, true}, "s");
-  a.number("settle_time_s", d.settle_time_s, Range::non_negative(), "s");
-  a.number("average_time_s", d.average_time_s, Range::positive(), "s");
-  a.number("carriage_speed_m_s", d.carriage_speed_m_s, Range::positive(), "m/s");
-  a.number("wheel_mass_kg", d.wheel_mass_kg, Range::positive(), "kg");
-  a.number("damping_ratio", d.damping_ratio, Range::non_negative(), "-");
+  a.number("time_step_s", d.time_step_s, Range::closed(rig::kMinTimeStep_s, rig::kMaxTimeStep_s),
+           "s");
+  a.number("settle_time_s", d.settle_time_s, Range::closed(0.0, rig::kMaxPhaseDuration_s), "s");
+  a.number("average_time_s", d.average_time_s,
+           Range{0.0, rig::kMaxPhaseDuration_s, false, true}, "s");
+  a.number("carriage_speed_m_s", d.carriage_speed_m_s,
+           Range::closed(rig::kMinCarriageSpeed_m_s, rig::kMaxCarriageSpeed_m_s), "m/s");
+  a.number("wheel_mass_kg", d.wheel_mass_kg,
+           Range::closed(rig::kMinWheelMass_kg, rig::kMaxWheelMass_kg), "kg");
+  a.number("damping_ratio", d.damping_ratio, Range::closed(0.0, rig::kMaxDampingRatio), "-");
+}
+
+// What run_single_wheel_rig checks beyond the single fields, reported with pointers.
+void check_dynamic_settings(const rig::DynamicRigSettings& d, double vertical_load_N,
+                            ErrorSink& sink) {
+  if (d.average_time_s < d.time_step_s) {
+    sink.add("/dynamic/average_time_s",
+             "a duration >= time_step_s (" + input::format_number(d.time_step_s) + " s)",
+             input::format_number(d.average_time_s));
+  }
+  const double steps = d.settle_time_s / d.time_step_s + d.average_time_s / d.time_step_s;
+  if (!(steps <= rig::kMaxSteps)) {
+    sink.add("/dynamic/settle_time_s",
+             "settle_time_s + average_time_s of at most " + input::format_number(rig::kMaxSteps) +
+                 " steps of time_step_s (" + input::format_number(d.time_step_s) + " s)",
+             input::format_number(steps) + " steps");
+  }
+  const double wheel_weight_N = d.wheel_mass_kg * tm::kStandardGravity_m_s2;
+  if (vertical_load_N > 0.0 && !(wheel_weight_N < vertical_load_N)) {
+    sink.add("/dynamic/wheel_mass_kg",
+             "a wheel lighter than the suspended mass W/g = " +
+                 input::format_number(vertical_load_N / tm::kStandardGravity_m_s2) +
+                 " kg (the wheel is part of it)",
+             input::format_number(d.wheel_mass_kg));
+  }
 }
 
 bool all_finite(const std::vector<double>& values, std::size_t count) {
@@ -109,6 +144,7 @@ SingleWheelSpec read_single_wheel_spec(const Json& document, const std::string& 
   spec.slip_angles_rad.clear();
   for (const double deg : slip_angles_deg) spec.slip_angles_rad.push_back(deg / kDegPerRad);
   reader.integer("passes", spec.passes, 1, kMaxPasses);
+  read_time_limit(reader, spec.time_limit_s);
 
   if (const Json* effects = reader.member("effects")) {
     spec.effects = read_effects(*effects, "/effects", spec.soil.parameters, sink);
@@ -122,6 +158,9 @@ SingleWheelSpec read_single_wheel_spec(const Json& document, const std::string& 
     FieldReader d(*dynamic, "/dynamic", sink);
     dynamic_fields(d, spec.dynamic);
     d.finish();
+  }
+  if (spec.mode == SingleWheelMode::dynamic) {
+    check_dynamic_settings(spec.dynamic, spec.vertical_load_N, sink);
   }
   reader.finish();
   check_soil_with_wheel(spec.soil, spec.wheel, spec.effects, "/soil", "/effects", sink);
@@ -137,7 +176,10 @@ std::unique_ptr<Study> parse_single_wheel(const Json& document, const std::strin
 }
 
 SingleWheelStudy::SingleWheelStudy(SingleWheelSpec spec, std::string input_file)
-    : spec_(std::move(spec)), input_file_(std::move(input_file)), rule_(spec_.model.nodes_per_region) {}
+    : spec_(std::move(spec)),
+      input_file_(std::move(input_file)),
+      rule_(spec_.model.nodes_per_region),
+      resolved_(make_resolved()) {}
 
 std::size_t SingleWheelStudy::case_count() const {
   return spec_.slip_angles_rad.size() * spec_.slips.size() * static_cast<std::size_t>(spec_.passes);
@@ -149,7 +191,9 @@ SingleWheelStudy::CaseIndex SingleWheelStudy::index(std::size_t i) const {
   return {i / per_angle, (i % per_angle) / passes, static_cast<int>(i % passes) + 1};
 }
 
-Json SingleWheelStudy::resolved() const {
+Json SingleWheelStudy::resolved() const { return resolved_; }
+
+Json SingleWheelStudy::make_resolved() const {
   Json out;
   out["study"] = "single_wheel";
   if (!spec_.description.empty()) out["description"] = spec_.description;
@@ -164,6 +208,10 @@ Json SingleWheelStudy::resolved() const {
   out["passes"] = spec_.passes;
   out["mode"] = spec_.mode == SingleWheelMode::dynamic ? "dynamic" : "quasi_static";
   out["effects"] = effects_json(spec_.effects);
+  if (const std::string note = grouser_effect_note(spec_.wheel.grousers, spec_.effects);
+      !note.empty()) {
+    write_notes({note}, out);
+  }
   Json model = Json::object();
   FieldWriter m(model);
   model_settings_fields(m, spec_.model);
@@ -174,6 +222,7 @@ Json SingleWheelStudy::resolved() const {
     dynamic_fields(d, spec_.dynamic);
     out["dynamic"] = dynamic;
   }
+  out["time_limit_s"] = spec_.time_limit_s;
   return out;
 }
 
@@ -249,7 +298,7 @@ std::vector<std::string> SingleWheelStudy::case_labels(std::size_t) const {
 
 Json SingleWheelStudy::case_resolved(std::size_t i) const {
   const CaseIndex c = index(i);
-  Json out = resolved();
+  Json out = resolved_;
   out["slips"] = Json::array({spec_.slips[c.slip]});
   out["slip_angle_deg"] = Json::array({spec_.slip_angles_rad[c.slip_angle] * kDegPerRad});
   out["pass"] = c.pass;
@@ -260,13 +309,23 @@ Json SingleWheelStudy::case_resolved(std::size_t i) const {
 CaseOutcome SingleWheelStudy::run_case(std::size_t i) const {
   const CaseIndex c = index(i);
   try {
-    return spec_.mode == SingleWheelMode::dynamic ? run_dynamic(c) : run_quasi_static(c);
+    const CaseDeadline deadline(spec_.time_limit_s);
+    return spec_.mode == SingleWheelMode::dynamic ? run_dynamic(c, deadline)
+                                                  : run_quasi_static(c, deadline);
+  } catch (const rig::OdeError& error) {
+    // A degenerate state inside dWorldStep (ode_runtime.hpp): this case fails, the run goes on.
+    return failed(CaseStatus::failed_nonfinite,
+                  std::string(error.what()) + " (" +
+                      describe_point(spec_.slips[c.slip], spec_.slip_angles_rad[c.slip_angle],
+                                     c.pass) +
+                      ")");
   } catch (const std::exception& error) {
     return failed(CaseStatus::failed_internal, std::string("internal error: ") + error.what());
   }
 }
 
-CaseOutcome SingleWheelStudy::run_quasi_static(const CaseIndex& c) const {
+CaseOutcome SingleWheelStudy::run_quasi_static(const CaseIndex& c,
+                                               const CaseDeadline& deadline) const {
   const double slip = spec_.slips[c.slip];
   const double beta = spec_.slip_angles_rad[c.slip_angle];
   // Passes 1..c.pass in sequence: each starts on the rut the previous one left (multipass);
@@ -274,6 +333,12 @@ CaseOutcome SingleWheelStudy::run_quasi_static(const CaseIndex& c) const {
   tm::SoilMemory memory{};
   tm::QuasiStaticResult result{};
   for (int pass = 1; pass <= c.pass; ++pass) {
+    // A pass is one equilibrium (~50 us): the clock is looked at between passes.
+    if (pass > 1 && deadline.expired()) {
+      return failed(CaseStatus::failed_time_limit,
+                    time_limit_message(deadline.limit_s(), kNaN,
+                                       "quasi-static, before " + describe_point(slip, beta, pass)));
+    }
     if (pass > 1 && spec_.effects.multipass.enabled) {
       memory = tm::memory_after_pass(memory, result.sinkage_m, spec_.effects.multipass);
     }
@@ -300,7 +365,7 @@ CaseOutcome SingleWheelStudy::run_quasi_static(const CaseIndex& c) const {
   return outcome;
 }
 
-CaseOutcome SingleWheelStudy::run_dynamic(const CaseIndex& c) const {
+CaseOutcome SingleWheelStudy::run_dynamic(const CaseIndex& c, const CaseDeadline& deadline) const {
   const double slip = spec_.slips[c.slip];
   const double beta = spec_.slip_angles_rad[c.slip_angle];
   tm::SoilMemory memory{};
@@ -310,7 +375,13 @@ CaseOutcome SingleWheelStudy::run_dynamic(const CaseIndex& c) const {
       memory = tm::memory_after_pass(memory, result.mean_sinkage_m, spec_.effects.multipass);
     }
     result = rig::run_single_wheel_rig(spec_.wheel, spec_.soil.parameters, spec_.effects, slip,
-                                       beta, spec_.vertical_load_N, memory, rule_, spec_.dynamic);
+                                       beta, spec_.vertical_load_N, memory, rule_, spec_.dynamic,
+                                       [&deadline] { return deadline.expired(); });
+    if (result.status == rig::RigStatus::stopped) {
+      return failed(CaseStatus::failed_time_limit,
+                    time_limit_message(deadline.limit_s(), result.simulated_time_s,
+                                       describe_point(slip, beta, pass)));
+    }
     if (result.status != rig::RigStatus::ok) {
       const CaseStatus status = result.status == rig::RigStatus::no_equilibrium
                                     ? CaseStatus::failed_no_equilibrium

@@ -6,7 +6,9 @@
 #include <gtest/gtest.h>
 
 #include "tests/support/expected_files.hpp"
+#include "tests/support/scratch_dir.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -89,20 +91,21 @@ TEST(SweepStudy, ExampleIs24PointsOf7Slips) {
   EXPECT_EQ(parameters, (std::vector<std::string>{"sweep.wheel.radius_m",
                                                   "sweep.wheel.grousers.count", "slip",
                                                   "slip_angle_deg", "pass", "vertical_load_N"}));
-  EXPECT_EQ(labels, (std::vector<std::string>{"sweep.soil", "sweep.effects", "soil", "mode"}));
+  EXPECT_EQ(labels, (std::vector<std::string>{"sweep.soil", "soil", "mode"}));
   EXPECT_EQ(sweep.parameter_columns()[0].unit, "m");
   EXPECT_EQ(sweep.metric_columns().size(), metric(SingleWheelMetric::count));
 
   // CSV: swept columns first, headed by their pointers; inner indexes shifted past them.
   const auto csv = sweep.csv_columns();
+  ASSERT_GE(csv.size(), 4u);
   EXPECT_EQ(csv[0].header, "/wheel/radius_m");
   EXPECT_EQ(csv[1].header, "/soil");
   EXPECT_EQ(csv[1].source, studies::CsvColumn::Source::label);
   EXPECT_EQ(csv[1].index, 0u);
   EXPECT_EQ(csv[2].header, "/wheel/grousers/count");
   EXPECT_EQ(csv[2].index, 1u);
-  EXPECT_EQ(csv[4].header, "slip");
-  EXPECT_EQ(csv[4].index, 2u);
+  EXPECT_EQ(csv[3].header, "slip");
+  EXPECT_EQ(csv[3].index, 2u);
   const std::vector<double> p = sweep.case_parameters(0);
   for (const auto& column : csv) {
     if (column.source == studies::CsvColumn::Source::parameter) {
@@ -111,7 +114,7 @@ TEST(SweepStudy, ExampleIs24PointsOf7Slips) {
   }
 }
 
-TEST(SweepStudy, CasesFollowPointsInGridThenZipOrder) {
+TEST(SweepStudy, CasesFollowPointsInGridOrderLastAxisFastest) {
   const auto study = parse_study_or_sweep(load(kExample), kExample.string(), kDefaultMaxCases);
   const SweepStudy& sweep = as_sweep(*study);
   // Point j = ((radius * 2) + soil) * 4 + grouser step; 7 slips per point.
@@ -123,7 +126,7 @@ TEST(SweepStudy, CasesFollowPointsInGridThenZipOrder) {
     EXPECT_DOUBLE_EQ(p[0], (std::vector<double>{0.08, 0.10, 0.12})[j / 8]);
     EXPECT_EQ(l[0], (j / 4) % 2 == 0 ? "mit_dry_sand_tuned" : "cloddy");
     EXPECT_EQ(p[1], 9.0 * static_cast<double>(j % 4));
-    EXPECT_EQ(l[2], l[0]);  // the inner study's soil label agrees
+    EXPECT_EQ(l[1], l[0]);  // the inner study's soil label agrees
     const double slips[] = {0.04, 0.15, 0.24, 0.35, 0.46, 0.57, 0.66};
     EXPECT_EQ(p[2], slips[i % 7]);
   }
@@ -144,13 +147,20 @@ TEST(SweepStudy, CaseResolvedCarriesTheSweptValues) {
   EXPECT_EQ(c["soil_name"], "cloddy");
   EXPECT_TRUE(c["effects"].contains("grousers"));
   EXPECT_EQ(c["slips"], Json::parse("[0.66]"));
-  EXPECT_FALSE(study->case_resolved(0)["effects"].contains("grousers"));  // count 0: no effect
+  EXPECT_FALSE(c.contains("notes"));
+  // Count 0: the effect stays on and the case notes that it contributes nothing.
+  const Json smooth = study->case_resolved(0);
+  EXPECT_EQ(smooth["wheel"]["grousers"]["count"], 0);
+  EXPECT_TRUE(smooth["effects"].contains("grousers"));
+  ASSERT_TRUE(smooth.contains("notes"));
+  ASSERT_EQ(smooth["notes"].size(), 1u);
+  EXPECT_NE(smooth["notes"][0].get<std::string>().find("no grousers (count 0)"), std::string::npos);
 
   const Json r = study->resolved();
   EXPECT_EQ(r["sweep_points"], 24);
   EXPECT_EQ(r["cases"], 168);
   EXPECT_FALSE(r["base"].contains("sweep"));
-  EXPECT_TRUE(r["sweep"].contains("zip"));
+  EXPECT_TRUE(r["sweep"].contains("grid"));
 }
 
 TEST(SweepStudy, EveryCaseOfTheExampleRunsWithFiniteMetrics) {
@@ -179,6 +189,50 @@ TEST(SweepStudy, GrousersRaiseDrawbarPullInTheSweep) {
       EXPECT_GT(study->run_case(grousers18).metrics[dp], study->run_case(smooth).metrics[dp])
           << "group " << group << " slip " << s;
     }
+  }
+}
+
+TEST(SweepStudy, GrouserCountSweepStartsAtTheSmoothWheel) {
+  // The natural design sweep: the grouser count over 0, 9, 18 with the grousers effect on at
+  // every point (no zip of effects). Count 0 is the smooth wheel, bit for bit the result
+  // without the grousers effect (and without grousers), in both modes; the drawbar pull grows
+  // with the count at s = 0.3.
+  for (const char* mode : {"quasi_static", "dynamic"}) {
+    SCOPED_TRACE(mode);
+    Json document =
+        table4_with(R"({"grid": [{"pointer": "/wheel/grousers/count", "values": [0, 9, 18]}]})");
+    document["slips"] = Json::array({0.3});
+    document["mode"] = mode;
+    ASSERT_TRUE(document["effects"].contains("grousers"));
+    const auto study = parse_study_or_sweep(document, "count.json", kDefaultMaxCases);
+    ASSERT_EQ(study->case_count(), 3u);
+    std::vector<studies::CaseOutcome> outcomes;
+    for (std::size_t i = 0; i < study->case_count(); ++i) {
+      outcomes.push_back(study->run_case(i));
+      ASSERT_EQ(outcomes.back().status, CaseStatus::ok) << outcomes.back().message;
+    }
+
+    Json smooth = document;
+    smooth.erase("sweep");
+    smooth["wheel"].erase("grousers");
+    smooth["effects"].erase("grousers");
+    const auto reference = parse_study_or_sweep(smooth, "smooth.json", kDefaultMaxCases);
+    ASSERT_EQ(reference->case_count(), 1u);
+    const studies::CaseOutcome smooth_outcome = reference->run_case(0);
+    ASSERT_EQ(smooth_outcome.status, CaseStatus::ok) << smooth_outcome.message;
+    EXPECT_TRUE(same_bits(outcomes[0].metrics, smooth_outcome.metrics));
+
+    const std::size_t dp = metric(SingleWheelMetric::drawbar_pull_N);
+    EXPECT_GT(outcomes[1].metrics[dp], outcomes[0].metrics[dp]);
+    EXPECT_GT(outcomes[2].metrics[dp], outcomes[1].metrics[dp]);
+
+    // Only the count-0 case carries the note that the effect contributes nothing.
+    const Json zero = study->case_resolved(0);
+    ASSERT_TRUE(zero.contains("notes"));
+    EXPECT_NE(zero["notes"].dump().find("smooth wheel"), std::string::npos);
+    EXPECT_FALSE(study->case_resolved(1).contains("notes"));
+    EXPECT_FALSE(study->case_resolved(2).contains("notes"));
+    EXPECT_FALSE(reference->case_resolved(0).contains("notes"));  // effect off: nothing to say
   }
 }
 
@@ -229,7 +283,8 @@ TEST(SweepStudy, ResultsFileAcceptsTheSweptColumns) {
       table4_with(R"({"grid": [{"pointer": "/slips/*", "values": [0.2]},
                                {"pointer": "/soil", "values": ["mit_dry_sand_tuned"]}]})"),
       "h5.json", kDefaultMaxCases);
-  const fs::path path = fs::temp_directory_path() / "roverlab_sweep_columns_test.h5";
+  const test::ScratchDir scratch;
+  const fs::path path = scratch.path() / "sweep_columns.h5";
   results::ResultsHeader header;
   header.study_type = std::string(study->type());
   header.input_path = "h5.json";
@@ -259,7 +314,6 @@ TEST(SweepStudy, ResultsFileAcceptsTheSweptColumns) {
   EXPECT_EQ(file.header.parameter_columns[0].name, "sweep.slips.*");
   EXPECT_EQ(file.header.label_columns[0].name, "sweep.soil");
   EXPECT_EQ(file.cases[3].labels[0], "mit_dry_sand_tuned");
-  fs::remove(path);
 }
 
 TEST(SweepStudy, SweepMustBeAnObject) {
@@ -318,7 +372,7 @@ TEST(SweepStudy, InvalidPointsAreNamedWithTheirValues) {
       {"pointer": "/wheel/radius_m", "values": [0.1, -1, 0.12]},
       {"pointer": "/soil", "values": ["mit_dry_sand_tuned", "cloddy", "moon_dust"]}]})"));
   EXPECT_NE(e.find("sweep.json: /wheel/radius_m (sweep point 3: /wheel/radius_m = -1, /soil = "
-                   "\"mit_dry_sand_tuned\"; and 2 more points): expected a number > 0 [m], found -1"),
+                   "\"mit_dry_sand_tuned\"; and 2 more points): expected a number in [0.01, 5] [m], found -1"),
             std::string::npos)
       << e;
   EXPECT_NE(e.find("sweep.json: /soil (sweep point 2: /wheel/radius_m = 0.1, /soil = "
@@ -386,6 +440,88 @@ std::size_t resident_bytes() {
   return pages_resident * 4096;
 }
 
+// A grid of a0 x a1 x loads on a custom soil: every a0 and every a1 value is valid with the
+// other's first value, but a0 = 0.7 with a1 = 0.4 breaks a0 + a1 <= 1 (a cross-check of two
+// swept keys). `loads` values of the load axis make the sweep 4 x loads points.
+Json combination_sweep(int loads) {
+  Json document = table4_with("{}");
+  document["soil"] = {{"base", "mit_dry_sand_tuned"}, {"a0", 0.4}, {"a1", 0.3}};
+  document["slips"] = Json::array({0.2});
+  Json values = Json::array();
+  for (int k = 0; k < loads; ++k) values.push_back(20.0 + 0.001 * k);
+  document["sweep"] = {{"grid", Json::array({{{"pointer", "/soil/a0"}, {"values", {0.4, 0.7}}},
+                                             {{"pointer", "/soil/a1"}, {"values", {0.3, 0.4}}},
+                                             {{"pointer", "/vertical_load_N"}, {"values", values}}})}};
+  return document;
+}
+
+TEST(SweepStudy, EveryPointIsValidatedUpToTheLimit) {
+  // 4 x 25000 = 100 000 points: each parsed, so the bad combination is refused up front.
+  const std::string errors = errors_of(combination_sweep(25000), kDefaultMaxCases);
+  EXPECT_NE(errors.find("/soil/a1 (sweep point 75000: /soil/a0 = 0.7, /soil/a1 = 0.4"),
+            std::string::npos)
+      << errors;
+  EXPECT_NE(errors.find("and 24999 more points"), std::string::npos) << errors;
+}
+
+TEST(SweepStudy, BeyondTheLimitEveryAxisValueIsValidatedAndBadCombinationsAreRecorded) {
+  // 4 x 25001 points: one beyond kValidateEveryPointUpTo. Axis values are checked once each;
+  // the bad combination is not a value of its own, so it is found when its cases run.
+  ASSERT_GT(4u * 25001u, kValidateEveryPointUpTo);
+  const auto study = parse_study_or_sweep(combination_sweep(25001), "big.json", kNoCaseLimit);
+  const SweepStudy& sweep = as_sweep(*study);
+  ASSERT_EQ(sweep.case_count(), 4u * 25001u);
+  EXPECT_EQ(sweep.memory_bytes(), 0u);
+  const std::size_t bad = 3 * 25001;  // a0 = 0.7, a1 = 0.4, the first load
+  EXPECT_EQ(sweep.point_of_case(bad), bad);
+  const studies::CaseOutcome outcome = sweep.run_case(bad);
+  EXPECT_EQ(outcome.status, CaseStatus::failed_bad_spec);
+  EXPECT_NE(outcome.message.find("invalid sweep point 75003"), std::string::npos) << outcome.message;
+  EXPECT_NE(outcome.message.find("/soil/a1"), std::string::npos) << outcome.message;
+  ASSERT_EQ(outcome.metrics.size(), sweep.metric_columns().size());
+  EXPECT_TRUE(std::isnan(outcome.metrics[0]));
+  // Its swept values are still reported; the inner columns are NaN / empty.
+  const std::vector<double> p = sweep.case_parameters(bad);
+  ASSERT_EQ(p.size(), sweep.parameter_columns().size());
+  EXPECT_EQ(p[0], 0.7);
+  EXPECT_EQ(p[1], 0.4);
+  EXPECT_TRUE(std::isnan(p[3]));
+  EXPECT_EQ(sweep.case_labels(bad).size(), sweep.label_columns().size());
+  EXPECT_TRUE(sweep.case_resolved(bad).contains("invalid_sweep_point"));
+  // A valid point next to it runs.
+  EXPECT_EQ(sweep.run_case(2 * 25001).status, CaseStatus::ok);
+  // An axis value invalid on its own is still refused before anything runs.
+  Json document = combination_sweep(25001);
+  document["sweep"]["grid"][1]["values"] = {0.3, 0.5};  // a1 = 0.5 > a0 = 0.4
+  const std::string errors = errors_of(document, kNoCaseLimit);
+  EXPECT_NE(errors.find("/soil/a1 (sweep point 25001: /soil/a0 = 0.4, /soil/a1 = 0.5"),
+            std::string::npos)
+      << errors;
+}
+
+TEST(SweepStudy, BeyondTheLimitUnequalCaseCountsAreRefused) {
+  Json document = combination_sweep(25001);
+  document["sweep"]["grid"][1] = {{"pointer", "/slips"}, {"values", {{0.2}, {0.2, 0.3}}}};
+  const std::string errors = errors_of(document, kNoCaseLimit);
+  EXPECT_NE(errors.find("sweep.json: /sweep: expected the same number of cases at every sweep "
+                        "point"),
+            std::string::npos)
+      << errors;
+  EXPECT_NE(errors.find("with 2 cases"), std::string::npos) << errors;
+}
+
+TEST(SweepStudy, UnequalCaseCountsUseAnOffsetTable) {
+  Json document = table4_with(R"({"grid": [{"pointer": "/slips", "values": [[0.1], [0.1, 0.2, 0.3], [0.4, 0.5]]}]})");
+  const auto study = parse_study_or_sweep(document, "sweep.json", kDefaultMaxCases);
+  const SweepStudy& sweep = as_sweep(*study);
+  ASSERT_EQ(sweep.case_count(), 6u);
+  EXPECT_EQ(sweep.memory_bytes(), 4 * sizeof(std::uint64_t));
+  const std::size_t points[] = {0, 1, 1, 1, 2, 2};
+  for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(sweep.point_of_case(i), points[i]) << i;
+  EXPECT_EQ(sweep.first_case_of_point(2), 4u);
+  EXPECT_EQ(sweep.case_parameters(5)[0], 0.5);  // the slip (the swept lists are labels)
+}
+
 TEST(SweepStudy, HundredThousandPointsCostBytesPerPoint) {
   // 1000 loads x 100 radii, one slip each: 100 000 points and cases, parsed, never run.
   constexpr std::size_t kPoints = 100000;
@@ -408,8 +544,8 @@ TEST(SweepStudy, HundredThousandPointsCostBytesPerPoint) {
   ASSERT_EQ(sweep.case_count(), kPoints);
   EXPECT_EQ(sweep.case_parameters(kPoints - 1)[0], loads.back());
 
-  // The sweep's own per-point storage is the offset table: 8 bytes per point (+1 entry).
-  EXPECT_EQ(sweep.memory_bytes(), (kPoints + 1) * sizeof(std::uint64_t));
+  // Every point has one case: no per-point storage at all (the offsets are arithmetic).
+  EXPECT_EQ(sweep.memory_bytes(), 0u);
   // The whole process grew by far less than one parsed study per point would take; a
   // generous bound (40 bytes per point) allows for allocator slack.
   const std::size_t growth = after > before ? after - before : 0;
@@ -424,6 +560,36 @@ TEST(SweepStudy, HundredThousandPointsCostBytesPerPoint) {
   document["sweep"]["grid"][0]["values"] = loads;
   EXPECT_NE(errors_of(document, 1999).find("found 2000 cases (1000 sweep points)"),
             std::string::npos);
+}
+
+TEST(ShardCases, AreTheShardMinusTheDoneIdsInOrder) {
+  constexpr std::size_t kCases = 50;
+  const std::vector<std::vector<std::size_t>> done_sets = {
+      {}, {0, 1, 2, 3, 4, 5}, {0, 3, 6, 9, 12, 15, 48}, {49}, {7, 8, 9, 10, 11, 12, 13, 14}};
+  for (int n = 1; n <= 4; ++n) {
+    for (int k = 1; k <= n; ++k) {
+      for (const auto& done : done_sets) {
+        RunOptions options;
+        options.shard_index = k;
+        options.shard_count = n;
+        options.done_ids = done;
+        std::vector<std::size_t> expected;
+        for (std::size_t id = 0; id < kCases; ++id) {
+          const bool in_shard = id % static_cast<std::size_t>(n) == static_cast<std::size_t>(k - 1);
+          if (in_shard && std::find(done.begin(), done.end(), id) == done.end()) {
+            expected.push_back(id);
+          }
+        }
+        const ShardCases cases(kCases, options);
+        ASSERT_EQ(cases.count(), expected.size()) << k << "/" << n;
+        for (std::size_t i = 0; i < expected.size(); ++i) {
+          ASSERT_EQ(cases.id(i), expected[i]) << k << "/" << n << " case " << i;
+        }
+        EXPECT_EQ(shard_cases(kCases, options), expected);
+        EXPECT_EQ(shard_case_count(kCases, options), expected.size());
+      }
+    }
+  }
 }
 
 }  // namespace
