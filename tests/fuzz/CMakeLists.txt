@@ -6,17 +6,15 @@
 set(fuzz_script ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_studies.py)
 set(fuzz_args --roverlab $<TARGET_FILE:roverlab> --source-dir ${PROJECT_SOURCE_DIR})
 
-# Registered but disabled until the input-hardening fixes they exercise are merged; remove a
-# name from this list once its test passes.
+# Registered but disabled until the input fixes they exercise are merged (NUL bytes and --set
+# overflow) or made (a rover study's grouser height refused inside the rover model: exit 3, or
+# exit 2 located at the sweep points only); remove a name once its test passes.
 set(fuzz_pending
   Fuzz.Mutants
-  Fuzz.Corpus.custom_chassis_mass_1e300
-  Fuzz.Corpus.deep_nesting
-  Fuzz.Corpus.dynamic_damping_ratio_1e200
-  Fuzz.Corpus.max_slope_tolerance_1e-16
   Fuzz.Corpus.nul_after_document
   Fuzz.Corpus.set_vertical_load_1e999
-  Fuzz.Corpus.wheel_radius_5e-324)
+  Fuzz.Corpus.rover_grouser_height_1e98
+  Fuzz.Corpus.rover_grouser_height_1e98_sweep)
 
 add_test(NAME Fuzz.Mutants COMMAND /usr/bin/python3 ${fuzz_script} ${fuzz_args} mutants)
 add_test(NAME Fuzz.Diagnose COMMAND /usr/bin/python3 ${fuzz_script} ${fuzz_args} diagnose)
