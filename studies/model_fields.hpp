@@ -68,8 +68,8 @@ void soil_fields(Archive& a, Soil& s) {
 
 template <class Archive, class Grousers>
 void grouser_fields(Archive& a, Grousers& g) {
-  a.integer("count", g.count, 0, 1000);
-  a.number("height_m", g.height_m, Range::non_negative(), "m");
+  a.integer("count", g.count, 0, terramechanics::kMaxGrouserCount);
+  a.number("height_m", g.height_m, Range::closed(0.0, terramechanics::kMaxGrouserHeight_m), "m");
   a.number("tread_ratio", g.tread_ratio, Range::closed(0.0, 1.0), "-");
 }
 

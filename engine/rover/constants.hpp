@@ -3,6 +3,8 @@
 
 #include <numbers>
 
+#include "engine/terramechanics/constants.hpp"
+
 namespace roverlab::rover {
 
 /// Default fixed step of dWorldStep [s]. dWorldStep (exact Dantzig LCP), not QuickStep
@@ -128,8 +130,8 @@ struct ChassisRanges {
   /// count (grousers count) 0 to 1000.
   static constexpr double kMinWheelSize_m = 0.01;
   static constexpr double kMaxWheelSize_m = 5.0;
-  static constexpr double kMaxGrouserHeight_m = 1.0;
-  static constexpr int kMaxGrouserCount = 1000;
+  static constexpr double kMaxGrouserHeight_m = terramechanics::kMaxGrouserHeight_m;
+  static constexpr int kMaxGrouserCount = terramechanics::kMaxGrouserCount;
   /// DC motor (motor): torque constant [N m/A] 1e-4 to 10 (micro-motors 1 mN m/A, large
   /// servo motors ~1); armature resistance [ohm] 1e-4 to 1e3; voltage limit [V] 0.1 to 1000;
   /// current limit [A] 1e-3 to 1000; gear ratio [-] 1 to 1e5 (harmonic drives reach ~1e3,

@@ -28,4 +28,11 @@ inline constexpr int kQuasiStaticMaxIterations = 200;
 /// never grows the bracket; the cap ends that search as not converged instead of spinning.
 inline constexpr int kQuasiStaticMaxBracketSteps = 64;
 
+/// Grouser height [m], 0 to 1 m: rover grousers are 5–20 mm tall (the RCAST paper's wheels,
+/// MER, ExoMars); a metre is far beyond any wheel, and the bound keeps the shear radius
+/// r + h_g, and the trapped-soil thrust it scales, finite.
+inline constexpr double kMaxGrouserHeight_m = 1.0;
+/// Grousers per wheel [-], 0 to 1000 (rover wheels carry 0–40).
+inline constexpr int kMaxGrouserCount = 1000;
+
 }  // namespace roverlab::terramechanics

@@ -6,16 +6,6 @@
 set(fuzz_script ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_studies.py)
 set(fuzz_args --roverlab $<TARGET_FILE:roverlab> --source-dir ${PROJECT_SOURCE_DIR})
 
-# Registered but disabled until the input fixes they exercise are merged (NUL bytes and --set
-# overflow) or made (a rover study's grouser height refused inside the rover model: exit 3, or
-# exit 2 located at the sweep points only); remove a name once its test passes.
-set(fuzz_pending
-  Fuzz.Mutants
-  Fuzz.Corpus.nul_after_document
-  Fuzz.Corpus.set_vertical_load_1e999
-  Fuzz.Corpus.rover_grouser_height_1e98
-  Fuzz.Corpus.rover_grouser_height_1e98_sweep)
-
 add_test(NAME Fuzz.Mutants COMMAND /usr/bin/python3 ${fuzz_script} ${fuzz_args} mutants)
 add_test(NAME Fuzz.Diagnose COMMAND /usr/bin/python3 ${fuzz_script} ${fuzz_args} diagnose)
 set_tests_properties(Fuzz.Mutants Fuzz.Diagnose PROPERTIES LABELS fuzz TIMEOUT 300)
@@ -29,6 +19,3 @@ foreach(entry ${corpus})
   set_tests_properties(Fuzz.Corpus.${name} PROPERTIES LABELS fuzz TIMEOUT 60)
 endforeach()
 
-foreach(test ${fuzz_pending})
-  set_tests_properties(${test} PROPERTIES DISABLED TRUE)
-endforeach()
