@@ -29,6 +29,13 @@ void apply_overrides(input::Json& document, const std::vector<std::string>& over
     const std::string pointer_text = item.substr(0, equals);
     const std::string value_text = item.substr(equals + 1);
     input::Json value;
+    if (input::find_excess_nesting(value_text) != std::string::npos) {
+      sink.add(pointer_text,
+               "a value nested at most " + std::to_string(input::kMaxJsonNestingDepth) +
+                   " levels deep (--set " + pointer_text + "=...)",
+               "deeper nesting");
+      continue;
+    }
     try {
       value = input::Json::parse(value_text);
     } catch (const input::Json::exception&) {

@@ -159,6 +159,9 @@ class DuplicateKeyFinder {
   std::vector<std::string> duplicates_;
 };
 
+
+}  // namespace
+
 // Byte offset of the first '[' or '{' (outside strings) that opens a level deeper than
 // kMaxJsonNestingDepth, or npos. A linear scan: syntax errors are left to the parser.
 std::size_t find_excess_nesting(std::string_view text) {
@@ -182,8 +185,6 @@ std::size_t find_excess_nesting(std::string_view text) {
   }
   return std::string_view::npos;
 }
-
-}  // namespace
 
 Json parse_json_text(std::string_view text, const std::string& file) {
   // A NUL byte ends the text for the JSON parser, which would accept what follows unread; and

@@ -51,6 +51,10 @@ struct Range {
 /// first error message or resolved dump. 100 leaves ample room for real inputs.
 inline constexpr int kMaxJsonNestingDepth = 100;
 
+/// Byte offset of the first '[' or '{' (outside strings) that opens a level deeper than
+/// kMaxJsonNestingDepth, or npos; a linear scan that leaves syntax errors to the parser.
+[[nodiscard]] std::size_t find_excess_nesting(std::string_view text);
+
 /// Parses JSON text; a syntax error or a NUL byte becomes an InputError with line and column,
 /// and so does nesting deeper than kMaxJsonNestingDepth (checked before parsing, at the first
 /// bracket beyond the limit).

@@ -286,6 +286,27 @@ TEST(RunHardening, SetValuesThatAreNoFiniteJsonNumbersAreBadInput) {
   EXPECT_EQ(words.exit_code, kExitOk) << words.err;
 }
 
+// A --set value nested deeper than the study files may be is bad input at its pointer, for
+// check and run alike (a 30 000-level value would overflow the stack in the resolved dump).
+TEST(RunHardening, DeeplyNestedSetValueIsBadInput) {
+  const test::ScratchDir scratch;
+  const fs::path study = write_study(scratch);
+  const fs::path h5 = scratch.path() / "r.h5";
+  const std::string deep = std::string(30000, '[') + std::string(30000, ']');
+  for (const bool run : {true, false}) {
+    SCOPED_TRACE(run ? "run" : "check");
+    const std::string set = "/description=" + deep;
+    const Ran ran = roverlab(
+        scratch, run ? std::vector<std::string>{"run", study.string(), "-o", h5.string(), "--set", set}
+                     : std::vector<std::string>{"check", study.string(), "--set", set});
+    EXPECT_EQ(ran.exit_code, kExitBadInput) << ran.err.substr(0, 400);
+    EXPECT_NE(ran.err.find("--set: /description: expected a value nested at most"),
+              std::string::npos)
+        << ran.err.substr(0, 400);
+    EXPECT_FALSE(fs::exists(h5));
+  }
+}
+
 // NUL bytes: after a valid document, or inside a string. `check` and `run` agree: bad input
 // naming the file and the position, found at load time (no case runs, no file is written).
 TEST(RunHardening, NulBytesInTheStudyFileAreBadInputForCheckAndRun) {
