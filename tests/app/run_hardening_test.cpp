@@ -138,7 +138,7 @@ TEST(RunHardening, JournalAdviceIsOneConsistentInstruction) {
   const fs::path study = write_study(scratch);
   const fs::path h5 = scratch.path() / "r.h5";
   const fs::path journal = h5.string() + ".journal";
-  { results::JournalWriter writer(journal, "the fingerprint of another study", false); }
+  { results::JournalWriter writer(journal, results::fingerprint_of("another study"), false); }
   const std::string before = text_of(journal);
   for (const bool resume : {false, true}) {
     SCOPED_TRACE(resume);
