@@ -437,6 +437,17 @@ def record(findings_dir, seed_path, touched, data, failures):
     return path
 
 
+
+def report_finding(findings_dir, index, seed_path, touched, data, failures):
+    """Writes mutant `index` and its failed assertions under findings_dir (made on the first
+    finding) and prints where; returns findings_dir."""
+    findings_dir = findings_dir or tempfile.mkdtemp(prefix="roverlab-fuzz-")
+    path = record(findings_dir, seed_path, touched, data, failures)
+    print("FAIL mutant %d of %s -> %s" % (index, seed_path, path))
+    for msg in failures:
+        print("    " + msg)
+    return findings_dir
+
 def corpus_entries(source_dir, names):
     d = os.path.join(source_dir, "tests", "data", "fuzz_corpus")
     all_names = sorted(n[:-len(".json")] for n in os.listdir(d) if n.endswith(".json"))
@@ -494,11 +505,8 @@ def main():
                 slow += was_slow
                 if failures:
                     failed += 1
-                    findings_dir = findings_dir or tempfile.mkdtemp(prefix="roverlab-fuzz-")
-                    path = record(findings_dir, seed_path, touched, data, failures)
-                    print("FAIL mutant %d of %s -> %s" % (i, seed_path, path))
-                    for msg in failures:
-                        print("    " + msg)
+                    findings_dir = report_finding(findings_dir, i, seed_path, touched, data,
+                                                  failures)
             print("%d diagnose mutants (seed %d): %d failed, %d slow after a cost-key mutation"
                   % (a.count, a.seed, failed, slow))
         else:
@@ -524,11 +532,8 @@ def main():
                 accepted += was_accepted
                 if failures:
                     failed += 1
-                    findings_dir = findings_dir or tempfile.mkdtemp(prefix="roverlab-fuzz-")
-                    path = record(findings_dir, seed_path, touched, data, failures)
-                    print("FAIL mutant %d of %s -> %s" % (i, seed_path, path))
-                    for msg in failures:
-                        print("    " + msg)
+                    findings_dir = report_finding(findings_dir, i, seed_path, touched, data,
+                                                  failures)
             print("%d mutants (seed %d): %d failed, %d slow after a cost-key mutation, "
                   "%d run to the end" % (a.count, a.seed, failed, slow, accepted))
     finally:
