@@ -31,15 +31,11 @@ using test::InvalidProblems;
 using test::invalid_problems;
 using test::message_of;
 using test::rank_deficient_problem;
+using test::kRecoveryRelativeTolerance;
 using test::rosenbrock_problem;
 using test::throwing_after;
 using test::unevaluable_start_problem;
 
-// Relative accuracy of parameters recovered from noise-free data: the solver stops on a
-// projected gradient of 1e-8 (or a step of 1e-8 relative) at a zero-residual optimum, where
-// Gauss–Newton converges quadratically, so the error is orders of magnitude below this (the
-// brief asks for 1e-6).
-constexpr double kRecoveryRelativeTolerance = 1e-6;
 // Agreement of the two solvers' parameters (relative to max(|x|, 1)): each stops within ~1e-8
 // (scaled gradient or step) of the same optimum; the Ipopt iterate on an active bound stays
 // ~mu / multiplier ≲ 1e-9 inside it. The brief asks for 1e-6.

@@ -28,15 +28,11 @@ using test::LinearFitData;
 using test::message_of;
 using test::output_of_typical_solves;
 using test::rank_deficient_problem;
+using test::kRecoveryRelativeTolerance;
 using test::rosenbrock_problem;
 using test::throwing_after;
 using test::unevaluable_start_problem;
 
-// Relative accuracy of parameters recovered from noise-free data: both solvers stop on a
-// tolerance of 1e-8 (Ipopt: the scaled gradient; Levenberg–Marquardt: the projected gradient
-// or a relative step) at a zero-residual optimum, where Gauss–Newton converges quadratically,
-// so the error is orders of magnitude below this (the brief asks for 1e-6).
-constexpr double kRecoveryRelativeTolerance = 1e-6;
 // Distance of the Rosenbrock solution from (1, 1): a zero-residual minimum, as above.
 constexpr double kRosenbrockTolerance = 1e-6;
 // Distance of a bound-constrained solution from its active bound: the Ipopt interior-point

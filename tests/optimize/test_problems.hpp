@@ -19,6 +19,12 @@
 
 namespace roverlab::optimize::test {
 
+/// Relative accuracy of parameters recovered from noise-free data [-]: both solvers stop on a
+/// tolerance of 1e-8 (Ipopt: the scaled gradient; Levenberg–Marquardt: the projected gradient
+/// or a relative step) at a zero-residual optimum, where Gauss–Newton converges quadratically,
+/// so the error is orders of magnitude below this.
+inline constexpr double kRecoveryRelativeTolerance = 1e-6;
+
 // Exponential decay y = a exp(-b t) + c sampled on t in [0, 6].
 struct DecayData {
   static constexpr double kA = 2.5;
