@@ -33,10 +33,6 @@ EXCLUDED = {
     "tests/docs/check_references.py",
 }
 
-# Files whose findings are reported but do not fail the check while a change rewrites them
-# (empty on main; an entry whose file has no finding left fails the check).
-TEMPORARY_ALLOW: set[str] = set()
-
 OUTSIDE_PATH = [
     re.compile(r"(?<![\w.~$-])/(?:work|home|root|Users|mnt|srv|scratch)/"),
     re.compile(r"(?<![\w.~$-])/tmp/[\w.-]"),
@@ -134,18 +130,15 @@ def check_file(root, name, top_level, findings):
                 add(line_no, "missing-file", match.group(1))
 
 
-def check_tree(root, excluded, allow):
-    """Findings of the tree at root: (failures, allowed, stale allow entries)."""
+def check_tree(root, excluded):
+    """The files of the tree at root and their findings."""
     files = repository_files(root)
     top_level = {name.split("/")[0] for name in files if "/" in name}
     findings = []
     for name in files:
         if name not in excluded:
             check_file(root, name, top_level, findings)
-    failures = [f for f in findings if f[0] not in allow]
-    allowed = [f for f in findings if f[0] in allow]
-    stale = sorted(set(allow) - {f[0] for f in findings})
-    return files, failures, allowed, stale
+    return files, findings
 
 
 def self_test():
@@ -165,7 +158,7 @@ def self_test():
             "g MOD" "EL.md §3 h\ni the design" " pack j\nk issue 4 item 7 l\n"
             "m `engine/missing.hpp` n\no [x](missing.md) p\nq see absent.md r\n")
         (root / "docs" / "blob.h5").write_bytes(b"\0\1HDF\0 /home/someone/file.json \0")
-        _, failures, allowed, stale = check_tree(root, set(), {"docs/good.md"})
+        _, failures = check_tree(root, set())
         found = sorted((name, line, rule) for name, line, rule, _ in failures)
         expected = sorted([
             ("docs/bad.md", 1, "outside-path"),
@@ -175,10 +168,9 @@ def self_test():
             ("docs/bad.md", 6, "foreign-doc"), ("docs/bad.md", 6, "foreign-doc"),
             ("docs/bad.md", 7, "missing-file"), ("docs/bad.md", 8, "missing-file"),
             ("docs/bad.md", 9, "missing-file"), ("docs/blob.h5", 1, "outside-path")])
-        ok = found == expected and not allowed and stale == ["docs/good.md"]
+        ok = found == expected
         if not ok:
-            print("self-test failed:\n  found    ", found, "\n  expected ", expected,
-                  "\n  allowed ", allowed, "\n  stale ", stale)
+            print("self-test failed:\n  found    ", found, "\n  expected ", expected)
         return 0 if ok else 1
     finally:
         shutil.rmtree(root)
@@ -191,19 +183,14 @@ def main():
         print(__doc__, file=sys.stderr)
         return 2
     root = Path(sys.argv[1]).resolve()
-    files, failures, allowed, stale = check_tree(root, EXCLUDED, TEMPORARY_ALLOW)
+    files, failures = check_tree(root, EXCLUDED)
     if not files:
         print(f"no files found under {root}", file=sys.stderr)
         return 2
-    for name, line_no, rule, what in allowed:
-        print(f"allowed for now (TEMPORARY_ALLOW): {name}:{line_no}: {rule}: {what}")
-    for name in stale:
-        print(f"{name}: no finding left: remove it from TEMPORARY_ALLOW")
     for name, line_no, rule, what in failures:
         print(f"{name}:{line_no}: {rule}: {what}")
-    print(f"{len(files)} files checked, {len(failures)} findings, {len(allowed)} allowed for now "
-          f"in {len(TEMPORARY_ALLOW)} files under refactoring, {len(stale)} stale allow entries")
-    return 1 if failures or stale else 0
+    print(f"{len(files)} files checked, {len(failures)} findings")
+    return 1 if failures else 0
 
 
 if __name__ == "__main__":
